@@ -1,0 +1,1 @@
+"""The ``qpctrl`` command line."""

@@ -1,0 +1,49 @@
+"""Entry point of the ``qpctrl`` command: one sub-command per module of this package."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from ..exceptions import QpctrlError
+
+# sub-command -> module in qpctrl.cli that defines add_parser(subparsers)
+SUBCOMMANDS = {
+    "run": "run",
+    "compare": "compare",
+    "filters": "filters",
+    "sim-server": "sim_server",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="qpctrl",
+        description="QP admittance control for UR e-Series arms, on a MuJoCo UR5e or the real arm.",
+    )
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module_name in SUBCOMMANDS.values():
+        module = importlib.import_module(f"{__package__}.{module_name}")
+        module.add_parser(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (errors print one line, no traceback)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        code: int = args.handler(args)
+    except QpctrlError as error:
+        print(f"qpctrl {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"qpctrl {args.command}: interrupted", file=sys.stderr)
+        return 130
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

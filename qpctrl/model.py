@@ -1,0 +1,101 @@
+"""The UR5e kinematic model: Pinocchio loaded once, evaluated once per control cycle."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from .exceptions import ConfigurationError, ModelError
+
+JOINT_NAMES = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
+
+
+def default_urdf_path() -> Path:
+    """Path of the UR5e URDF shipped inside the package."""
+    return Path(str(resources.files("qpctrl") / "urdf" / "ur5e.urdf"))
+
+
+class RobotModel:
+    """Kinematics of a 6-axis UR arm in the controller's ``base`` frame.
+
+    Call :meth:`update` once per cycle with the measured joint positions; it computes, in one
+    pass, the TCP placement ``T_base_tcp`` and the TCP Jacobian ``J_tcp_base``. The Jacobian
+    maps joint velocities [rad/s] to the TCP twist ``(v, omega)`` at the TCP origin expressed in
+    base orientation (Pinocchio's ``LOCAL_WORLD_ALIGNED``) — the same point and orientation in
+    which the UR reports ``actual_TCP_force``.
+
+    Args:
+        urdf_path: URDF to load; the packaged UR5e by default.
+        tcp_offset_tool0: Placement of the TCP in the ``tool0`` (flange) frame; identity by
+            default, which makes the TCP the flange as in ``actual_TCP_pose`` with a zero TCP.
+    """
+
+    def __init__(
+        self,
+        urdf_path: str | Path | None = None,
+        tcp_offset_tool0: pin.SE3 | None = None,
+    ) -> None:
+        path = Path(urdf_path) if urdf_path is not None else default_urdf_path()
+        if not path.is_file():
+            raise ModelError(f"URDF not found: {path}")
+        self.model: pin.Model = pin.buildModelFromUrdf(str(path))
+        if self.model.nq != 6 or self.model.nv != 6:
+            raise ModelError(f"{path}: expected a 6-axis arm, got nq={self.model.nq}")
+        for name in ("base", "tool0"):
+            if not self.model.existFrame(name):
+                raise ModelError(f"{path}: no frame named {name!r}")
+        tool0_id = self.model.getFrameId("tool0")
+        tool0 = self.model.frames[tool0_id]
+        offset = tcp_offset_tool0 if tcp_offset_tool0 is not None else pin.SE3.Identity()
+        self.tcp_offset_tool0 = offset.copy()
+        self.tcp_frame_id: int = self.model.addFrame(
+            pin.Frame("tcp", tool0.parentJoint, tool0_id, tool0.placement * offset, pin.OP_FRAME)
+        )
+        self.data: pin.Data = self.model.createData()
+        self.joint_names = tuple(self.model.names[1:])
+        self.q_min_rad = self.model.lowerPositionLimit.copy()
+        self.q_max_rad = self.model.upperPositionLimit.copy()
+        self.qd_max_rad_s = self.model.velocityLimit.copy()
+        self.q_rad = np.zeros(6)
+        self.J_tcp_base = np.zeros((6, 6))
+        self.update(self.q_rad)
+
+    @property
+    def nv(self) -> int:
+        """Number of joints (= velocity variables)."""
+        return 6
+
+    @property
+    def T_base_tcp(self) -> pin.SE3:
+        """TCP placement in ``base`` after the last :meth:`update`."""
+        return self.data.oMf[self.tcp_frame_id]
+
+    def update(self, q_rad: npt.ArrayLike) -> None:
+        """Compute TCP placement and Jacobian at joint positions ``q_rad`` [rad]."""
+        q = np.asarray(q_rad, dtype=float)
+        if q.shape != (6,):
+            raise ConfigurationError(f"q has 6 joint positions [rad], got shape {q.shape}")
+        self.q_rad[:] = q
+        self.J_tcp_base[:] = pin.computeFrameJacobian(
+            self.model, self.data, self.q_rad, self.tcp_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        pin.updateFramePlacement(self.model, self.data, self.tcp_frame_id)
+
+    def frame_placement(self, q_rad: npt.ArrayLike, frame: str) -> pin.SE3:
+        """Placement in ``base`` of any frame of the model, e.g. ``tool0`` (not for the hot path)."""
+        q = np.asarray(q_rad, dtype=float)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        placement: pin.SE3 = self.data.oMf[self.model.getFrameId(frame)].copy()
+        self.update(self.q_rad)
+        return placement

@@ -1,0 +1,1 @@
+../qpctrl/urdf/ur5e.urdf
