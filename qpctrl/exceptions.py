@@ -13,3 +13,31 @@ class ModelError(QpctrlError):
 
 class ConfigurationError(QpctrlError):
     """A joint configuration, gain, weight or limit has a wrong shape, unit or range."""
+
+
+class TaskFileError(QpctrlError):
+    """A task file is missing, is not valid TOML, or has a wrong key, type, unit or range."""
+
+
+class RobotError(QpctrlError):
+    """The robot refused a command, stopped on its own or could not be reached."""
+
+
+class RobotConnectionError(RobotError):
+    """The connection to the robot could not be opened or was lost."""
+
+
+class SafetyStopError(RobotError):
+    """The robot is in a protective or emergency stop."""
+
+
+class LogFormatError(QpctrlError):
+    """A recorded log cannot be read: missing columns, bad numbers or no data."""
+
+
+class NotStillError(QpctrlError):
+    """Wrench samples taken for a bias calibration show the arm was not still."""
+
+
+class SimServerError(QpctrlError):
+    """The RTDE emulator cannot serve: a port is in use, an address cannot be bound."""

@@ -69,6 +69,11 @@ class RobotModel:
         self.qd_max_rad_s = self.model.velocityLimit.copy()
         self.q_rad = np.zeros(6)
         self.J_tcp_base = np.zeros((6, 6))
+        # Live views of Pinocchio's TCP placement: updated in place by every update(), so the
+        # hot path reads them without creating SE3 objects.
+        placement = self.data.oMf[self.tcp_frame_id]
+        self.R_base_tcp: np.ndarray = placement.rotation
+        self.p_base_tcp: np.ndarray = placement.translation
         self.update(self.q_rad)
 
     @property
@@ -82,18 +87,23 @@ class RobotModel:
         return self.data.oMf[self.tcp_frame_id]
 
     def update(self, q_rad: npt.ArrayLike) -> None:
-        """Compute TCP placement and Jacobian at joint positions ``q_rad`` [rad]."""
+        """Compute TCP placement and Jacobian at joint positions ``q_rad`` [rad].
+
+        Also refreshes the views ``R_base_tcp`` (3x3) and ``p_base_tcp`` (3,) [m].
+        """
         q = np.asarray(q_rad, dtype=float)
         if q.shape != (6,):
             raise ConfigurationError(f"q has 6 joint positions [rad], got shape {q.shape}")
         self.q_rad[:] = q
+        # computeFrameJacobian runs the forward kinematics itself and leaves the joint
+        # placements in data; updateFramePlacement then only composes the fixed TCP offset.
         self.J_tcp_base[:] = pin.computeFrameJacobian(
             self.model, self.data, self.q_rad, self.tcp_frame_id, pin.LOCAL_WORLD_ALIGNED
         )
         pin.updateFramePlacement(self.model, self.data, self.tcp_frame_id)
 
     def frame_placement(self, q_rad: npt.ArrayLike, frame: str) -> pin.SE3:
-        """Placement in ``base`` of any frame of the model, e.g. ``tool0`` (not for the hot path)."""
+        """Placement in ``base`` of any model frame, e.g. ``tool0`` (not for the hot path)."""
         q = np.asarray(q_rad, dtype=float)
         pin.framesForwardKinematics(self.model, self.data, q)
         placement: pin.SE3 = self.data.oMf[self.model.getFrameId(frame)].copy()

@@ -29,7 +29,9 @@ class RobotState:
         wrench_tcp_base: Measured external wrench ``(fx, fy, fz, tx, ty, tz)`` [N, Nm] at the
             TCP in base orientation (``actual_TCP_force``).
         true_wrench_tcp_base: The noise-free external wrench, same convention; simulator only.
-        protective_stop: The arm is in a protective or emergency stop and will not move.
+        protective_stop: The arm is in a protective stop and will not move.
+        emergency_stop: The arm is in an emergency stop and will not move.
+        extra: Further named readings a robot chooses to report.
     """
 
     timestamp_s: float
@@ -39,6 +41,7 @@ class RobotState:
     wrench_tcp_base: np.ndarray
     true_wrench_tcp_base: np.ndarray | None = None
     protective_stop: bool = False
+    emergency_stop: bool = False
     extra: dict[str, float] = field(default_factory=dict)
 
 

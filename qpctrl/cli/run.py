@@ -1,0 +1,240 @@
+"""``qpctrl run TASK``: run a task file on the simulator (default) or the arm, log, summarise."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import TaskFileError
+from ..metrics import Metrics, PathSpec, compute_metrics, read_cycle_log
+from ..references import make_reference
+from ..robots.robot import Robot, RobotState
+from ..runner import CycleCommand, CycleController, RunResult, run_loop
+from ..safety import SafetyLimits
+from ..taskfile import TaskSpec, build, load_task
+
+STOPPING_STATUS = -1
+"""``qp_status`` of the rows the runner logs while stopping the arm (not judged)."""
+
+
+@dataclass
+class TaskRun:
+    """One finished run: what the runner reports, the metrics and the reference it followed."""
+
+    spec: TaskSpec
+    controller_name: str
+    robot_name: str
+    result: RunResult
+    metrics: Metrics
+    path: PathSpec
+    log: dict[str, np.ndarray]
+    wall_s: float
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON summary (``qpctrl run --json``); non-finite numbers become ``null``."""
+        m, r = self.metrics, self.result
+        cycle_us = self.log["cycle_us"]
+        return _finite({
+            "task": str(self.spec.path),
+            "controller": self.controller_name,
+            "robot": self.robot_name,
+            "cycles": m.cycles,
+            "duration_s": m.duration_s,
+            "wall_s": self.wall_s,
+            "real_time_factor": m.duration_s / self.wall_s if self.wall_s > 0 else None,
+            "cycle_us": {
+                "median": float(np.median(cycle_us)) if cycle_us.size else None,
+                "p99": float(np.percentile(cycle_us, 99)) if cycle_us.size else None,
+                "max": float(np.max(cycle_us)) if cycle_us.size else None,
+            },
+            "deadline_overruns": r.overruns,
+            "qp_failures": m.qp_failures,
+            "guard_interventions": r.guard_interventions,
+            "limit_violations": {"velocity": m.limits.velocity,
+                                 "acceleration": m.limits.acceleration,
+                                 "position": m.limits.position},
+            "peak_velocity_ratio": m.limits.peak_velocity_ratio,
+            "peak_acceleration_ratio": m.limits.peak_acceleration_ratio,
+            "tracking_mm": {"rms": m.tracking_rms_mm, "max": m.tracking_max_mm},
+            "radial_mm": {"rms": m.radial_rms_mm, "max": m.radial_max_mm},
+            "aspect_ratio": m.aspect_ratio,
+            "time_stuck_s": m.time_stuck_s,
+            "vibration_index_rad_s2": m.vibration_index_rad_s2,
+            "vibration_all_rad_s2": m.vibration_all_rad_s2,
+            "recovery_s": m.recovery_s,
+            "stop_reason": r.stop_reason,
+            "log": str(r.log_path),
+        })
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+class _StartHook:
+    """Forwards to a controller; at its start, schedules the task's disturbances on the sim."""
+
+    def __init__(self, inner: CycleController, spec: TaskSpec, robot: Robot,
+                 duration_s: float) -> None:
+        self.inner, self.spec, self.robot, self.duration_s = inner, spec, robot, duration_s
+        self.bias_samples = inner.bias_samples
+
+    def start(self, state: RobotState, still_wrench_samples_tcp_base: np.ndarray) -> None:
+        self.inner.start(state, still_wrench_samples_tcp_base)
+        add = getattr(self.robot, "add_disturbance", None)
+        if add is not None:
+            for d in build.disturbances(self.spec, state.timestamp_s, self.duration_s,
+                                        np.asarray(state.tcp_pose_base[:3])):
+                add(d)
+
+    def update(self, state: RobotState) -> CycleCommand:
+        return self.inner.update(state)
+
+
+def make_robot(spec: TaskSpec, robot: str) -> Robot:
+    """The simulated UR5e (``"sim"``) or the real arm at a host name / address."""
+    if robot == "sim":
+        from ..robots import SimulatedUR5e
+
+        return SimulatedUR5e(build.sim_config(spec))
+    try:
+        from ..robots import URRobot
+    except ImportError as error:  # ur_rtde is an extra
+        raise TaskFileError(f"--robot {robot}: the real arm needs ur_rtde "
+                            f"(pip install 'qpctrl[ur]'): {error}") from None
+    arm: Robot = URRobot(host=robot)
+    return arm
+
+
+def run_task(spec: TaskSpec, controller: str = "qp", robot: str = "sim",
+             duration_s: float | None = None, log_path: str | Path | None = None,
+             progress: bool = True) -> TaskRun:
+    """Run a checked task on a robot with qpctrl (``"qp"``) or the seed's ``"baseline"``."""
+    duration = float(duration_s if duration_s is not None else spec.task.duration_s)
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise TaskFileError(f"--duration: expected a number of seconds > 0, got {duration}")
+    model = build.task_model(spec)
+    reference = make_reference(spec.reference)
+    cycle_controller: CycleController
+    if controller == "qp":
+        cycle_controller = build.qp_controller(spec, model, reference)
+    else:
+        cycle_controller = build.baseline_controller(spec, model, reference)
+    path = Path(log_path) if log_path is not None else default_log_path(spec, controller)
+    joint = build.joint_limits(spec, model)
+    safety = SafetyLimits(qd_max_rad_s=joint.qd_max_rad_s, a_max_rad_s2=joint.a_max_rad_s2,
+                          model=build.task_model(spec))
+    arm = make_robot(spec, robot)
+    started = time.perf_counter()
+    if spec.robot.move_home:
+        try:
+            arm.move_to(spec.robot.q_home_rad, spec.robot.home_speed_rad_s,
+                        spec.robot.home_acceleration_rad_s2)
+        except BaseException:  # Ctrl-C or an error while homing: stop the arm, then report
+            arm.close()
+            raise
+    result = run_loop(arm, _StartHook(cycle_controller, spec, arm, duration), duration, path,
+                      safety, progress=progress)
+    wall = time.perf_counter() - started
+    log = read_cycle_log(path)
+    controlled = {k: v[log["qp_status"] != STOPPING_STATUS] for k, v in log.items()}
+    path_spec = build.path_spec(spec, reference, duration)
+    computed = compute_metrics(controlled, path_spec, joint)
+    return TaskRun(spec, controller, robot, result, computed, path_spec, controlled, wall)
+
+
+
+def default_log_path(spec: TaskSpec, controller: str) -> Path:
+    """``logs/<task>_<controller>_<UTC time>.csv`` in the working directory."""
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+    return Path("logs") / f"{spec.path.stem}_{controller}_{stamp}.csv"
+
+
+def print_summary(run: TaskRun) -> None:
+    """A short human-readable summary on stdout."""
+    s = run.summary()
+    lines = [
+        f"{s['task']}: {s['controller']} on {s['robot']}, {s['cycles']} cycles, "
+        f"{s['duration_s']:.2f} s (x{s['real_time_factor'] or 0:.1f} real time)",
+        f"  tracking  rms {_mm(s['tracking_mm']['rms'])}  max {_mm(s['tracking_mm']['max'])}",
+        f"  path      rms {_mm(s['radial_mm']['rms'])}  max {_mm(s['radial_mm']['max'])}  "
+        f"aspect {_num(s['aspect_ratio'], 4)}  stuck {_num(s['time_stuck_s'], 3)} s",
+        f"  vibration {_num(s['vibration_index_rad_s2'], 3)} rad/s^2 (pushes included "
+        f"{_num(s['vibration_all_rad_s2'], 3)})   recovery "
+        f"{[_num(v, 3) for v in s['recovery_s']]} s",
+        f"  limits    violations v/a/q {s['limit_violations']['velocity']}/"
+        f"{s['limit_violations']['acceleration']}/{s['limit_violations']['position']}, "
+        f"peak v {_num(s['peak_velocity_ratio'], 2)}, a {_num(s['peak_acceleration_ratio'], 2)}"
+        f" of limit;  qp failures {s['qp_failures']}",
+        f"  cycle     median {_num(s['cycle_us']['median'], 0)} us, p99 "
+        f"{_num(s['cycle_us']['p99'], 0)} us, overruns {s['deadline_overruns']}",
+        f"  log       {s['log']}",
+    ]
+    if s["stop_reason"]:
+        lines.append(f"  stopped   {s['stop_reason']}")
+    print("\n".join(lines))
+
+
+def _mm(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.3f} mm"
+
+
+def _num(value: float | None, digits: int) -> str:
+    return "n/a" if value is None else f"{value:.{digits}f}"
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register ``qpctrl run``."""
+    parser = subparsers.add_parser(
+        "run", help="run a task file on the simulator or the arm",
+        description="Run TASK (a task file, e.g. tasks/circle.toml) on the simulated UR5e "
+                    "(default) or the arm at HOST, write the cycle log and print a summary.")
+    parser.add_argument("task", type=Path, help="task file (TOML)")
+    parser.add_argument("--robot", default="sim", metavar="sim|HOST",
+                        help="'sim' (MuJoCo UR5e, default) or the arm's address (ur_rtde)")
+    parser.add_argument("--controller", choices=("qp", "baseline"), default="qp",
+                        help="qpctrl's QP admittance controller, or the seed's (baseline)")
+    parser.add_argument("--duration", type=float, metavar="S",
+                        help="run time [s] (default: the task's duration_s)")
+    parser.add_argument("--log", type=Path, metavar="PATH", help="cycle log CSV to write")
+    parser.add_argument("--plot", type=Path, metavar="PATH", help="write a PNG of the run")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON object with the run's figures on stdout")
+    parser.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Run the task; exit code 0 when it ran its duration, 1 if stopped early, 130 on Ctrl-C."""
+    spec = load_task(args.task)
+    run = run_task(spec, args.controller, args.robot, args.duration, args.log,
+                   progress=not args.json)
+    if args.plot is not None:
+        from .. import plots
+
+        plots.plot_run(run.log, run.path, args.plot, title=f"qpctrl run {spec.path}",
+                       name=args.controller)
+    if args.json:
+        print(json.dumps(run.summary()))
+    else:
+        print_summary(run)
+    if run.result.interrupted:
+        print("qpctrl run: interrupted; the arm was stopped and the log kept", file=sys.stderr)
+        return 130
+    if run.result.stop_reason is not None:
+        print(f"qpctrl run: stopped early: {run.result.stop_reason}", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,161 @@
+"""``qpctrl sim-server``: a simulated UR5e that the unmodified ur_rtde client drives over TCP."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+import threading
+from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING
+
+from ..exceptions import ConfigurationError, SimServerError
+
+if TYPE_CHECKING:
+    from ..robots import SimConfig, SimulatedUR5e
+    from ..rtde_server import SimServer
+
+log = logging.getLogger("qpctrl.rtde_server")
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``sim-server``."""
+    parser = subparsers.add_parser(
+        "sim-server",
+        help="serve a simulated UR5e on the UR controller's ports (RTDE, dashboard, script)",
+        description=(
+            "Serve a MuJoCo UR5e behind RTDE 30004, dashboard 29999 and script 30003, so that "
+            "ur_rtde code (RTDEReceiveInterface, RTDEControlInterface) drives it unchanged. "
+            "Simulation time runs with the wall clock at 500 Hz."
+        ),
+    )
+    parser.add_argument("task", nargs="?", type=Path, metavar="TASK",
+                        help="task file: its simulator options, and its disturbances timed "
+                        "from the client's first speedJ (the start of its control loop)")
+    parser.add_argument("--host", default="127.0.0.1",
+                        help="address to bind (default: loopback only; 0.0.0.0 for all)")
+    parser.add_argument("--seed", type=int, help="seed of sensor noise and bias")
+    parser.add_argument("--latency-cycles", type=int, help="command latency [2 ms cycles]")
+    parser.add_argument("--scene", choices=("none", "table", "wall"), help="surfaces to touch")
+    parser.add_argument("--force-noise", type=float, metavar="N",
+                        help="std of the force noise [N] (default 0.2)")
+    parser.add_argument("--torque-noise", type=float, metavar="NM",
+                        help="std of the torque noise [Nm] (default 0.005)")
+    parser.add_argument("--push", action="append", default=[], metavar="T,DUR,FX,FY,FZ",
+                        help="scripted half-sine push at the TCP: start [s of server time], "
+                        "duration [s], force in base orientation [N]; repeatable")
+    parser.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                        help="SCHED_FIFO priority of the simulation thread (Linux, needs "
+                        "CAP_SYS_NICE; default 0: normal scheduling)")
+    parser.add_argument("--duration", type=float, metavar="S",
+                        help="stop serving after S seconds (default: until Ctrl-C)")
+    parser.add_argument("--quiet", action="store_true", help="log warnings only")
+    parser.set_defaults(handler=run)
+
+
+def _parse_push(text: str) -> tuple[float, float, tuple[float, float, float]]:
+    try:
+        start_s, duration_s, fx, fy, fz = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ConfigurationError(
+            f"--push {text!r}: expected START_S,DURATION_S,FX,FY,FZ (five numbers)"
+        ) from None
+    return start_s, duration_s, (fx, fy, fz)
+
+
+def build_sim_config(args: argparse.Namespace) -> SimConfig:
+    """The simulator options: the task file's, then the command-line overrides."""
+    from ..robots import Push, SimConfig
+
+    if args.task is not None:
+        from ..taskfile import build, load_task
+
+        config = build.sim_config(load_task(args.task))
+    else:
+        config = SimConfig()
+    overrides = {
+        "seed": args.seed, "latency_cycles": args.latency_cycles, "scene": args.scene,
+        "force_noise_std_n": args.force_noise, "torque_noise_std_nm": args.torque_noise,
+    }
+    for name, value in overrides.items():
+        if value is not None:
+            setattr(config, name, value)
+    pushes = [_parse_push(text) for text in args.push]
+    if pushes:
+        config.disturbances = (
+            *config.disturbances,
+            *(Push(start_s=s, duration_s=d, force_n=f, profile="half_sine") for s, d, f in pushes),
+        )
+    return config
+
+
+def schedule_task_disturbances(task_path: Path, sim: SimulatedUR5e, server: SimServer) -> None:
+    """Add the task's disturbances at the client's first speedJ (its control loop's t = 0).
+
+    That is when ``qpctrl run`` starts its controller, after the move home and the bias
+    samples, so the pushes come at the same point of the run as in the in-process simulator.
+    """
+    from ..taskfile import build, load_task
+
+    spec = load_task(task_path)
+    if not spec.robot.disturbances:
+        return
+    scheduled = False
+
+    def on_start() -> None:
+        nonlocal scheduled
+        if scheduled:
+            return
+        scheduled = True
+        p_tcp_m = sim.read_state().tcp_pose_base[:3]
+        for disturbance in build.disturbances(spec, sim.time_s, spec.task.duration_s, p_tcp_m):
+            sim.add_disturbance(disturbance)
+        log.info("task %s: %d disturbances scheduled from t = %.3f s", task_path,
+                 len(spec.robot.disturbances), sim.time_s)
+
+    server.controller.script.on_motion_start.append(on_start)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve until Ctrl-C, SIGTERM or ``--duration``."""
+    logging.basicConfig(
+        level=logging.WARNING if args.quiet else logging.INFO, stream=sys.stderr,
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+    )
+    from ..robots import SimulatedUR5e
+    from ..rtde_server import SimServer
+
+    sim = SimulatedUR5e(build_sim_config(args))
+    server = SimServer(sim, host=args.host, rt_priority=args.rt_priority)
+    if args.task is not None:
+        schedule_task_disturbances(args.task, sim, server)
+    server.bind()
+    ports = server.ports
+    print(
+        f"qpctrl sim-server: simulated UR5e (seed {sim.config.seed}, latency "
+        f"{sim.config.latency_cycles} cycles, scene {sim.config.scene}) serving on {args.host}: "
+        f"RTDE {ports['rtde']}, dashboard {ports['dashboard']}, script {ports['script']}",
+        flush=True,
+    )
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        server.request_stop()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    timer = None
+    if args.duration is not None:
+        timer = threading.Timer(args.duration, server.request_stop)
+        timer.daemon = True
+        timer.start()
+    server.serve()
+    if timer is not None:
+        timer.cancel()
+    if server.error is not None:
+        raise SimServerError(f"the simulation failed: {server.error}")
+    print(f"qpctrl sim-server: stopped after {server.controller.cycle} cycles; "
+          f"{server.late_ticks} ticks over 2 ms late (max {server.max_lag_s * 1e3:.1f} ms), "
+          f"{server.slips} time slips", flush=True)
+    return 0

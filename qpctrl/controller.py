@@ -1,0 +1,163 @@
+"""VelocityController: one QP per cycle for the joint velocities of the arm.
+
+Per cycle, in this order: kinematics (one Pinocchio pass), costs -> ``H, g``, limits -> one
+never-empty box, solve, and the defined fallback if the solve fails.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import IntEnum
+from math import isfinite
+
+import numpy as np
+import numpy.typing as npt
+
+from .costs import Cost
+from .exceptions import ConfigurationError
+from .limits import JointBox, Limit
+from .model import RobotModel
+from .solvers import BoxQPSolver, make_solver
+
+
+class SolveStatus(IntEnum):
+    """Outcome of one control step (``int`` value logged as ``qp_status``)."""
+
+    #: The QP was solved; ``qd`` is its solution (clipped into the box against round-off).
+    SOLVED = 0
+    #: The solver failed; ``qd`` is the fallback: the box point nearest to zero velocity.
+    FALLBACK = 1
+    #: ``q`` or ``qd_prev`` was not finite; ``qd`` is the fallback computed from the last
+    #: finite state (zero if there was none).
+    INVALID_INPUT = 2
+
+
+@dataclass(frozen=True, slots=True)
+class ControlStep:
+    """Result of :meth:`VelocityController.step` (arrays are this step's own copies)."""
+
+    qd_rad_s: np.ndarray
+    status: SolveStatus
+    lower_rad_s: np.ndarray
+    upper_rad_s: np.ndarray
+
+    @property
+    def fallback(self) -> bool:
+        """True when ``qd_rad_s`` is the fallback rather than a QP solution."""
+        return self.status != SolveStatus.SOLVED
+
+
+class VelocityController:
+    """Composable QP velocity controller ``min 1/2 qd^T H qd + g^T qd, lower <= qd <= upper``.
+
+    Decision variable: joint velocities ``qd`` [rad/s] to command for the next ``dt_s``.
+
+    Fallback (failed solve or invalid input): every joint decelerates toward zero as fast as
+    the box allows, i.e. ``qd = clip(0, lower, upper)``; with an :class:`AccelerationLimit`
+    that is ``qd_prev`` moved toward zero by at most ``a_max dt``, and it respects every other
+    limit by the :func:`joint_box` rule. It is flagged (``step.fallback``), never raised.
+
+    Args:
+        model: Robot model; :meth:`step` updates it once per cycle.
+        costs: Soft terms (:class:`~qpctrl.costs.Cost`); at least one should make ``H``
+            positive definite (e.g. a :class:`~qpctrl.costs.DampingCost`).
+        limits: Hard limits, combined by :func:`~qpctrl.limits.joint_box`.
+        dt_s: Control period [s].
+        solver: "proxsuite" (default), "daqp", "quadprog", "osqp", "proxqp" or a
+            :class:`~qpctrl.solvers.BoxQPSolver`.
+    """
+
+    def __init__(
+        self,
+        model: RobotModel,
+        costs: Sequence[Cost],
+        limits: Sequence[Limit] = (),
+        dt_s: float = 0.002,
+        solver: str | BoxQPSolver = "proxsuite",
+    ) -> None:
+        if not dt_s > 0.0:
+            raise ConfigurationError(f"dt_s must be > 0, got {dt_s}")
+        self.model = model
+        self.costs = list(costs)
+        self.limits = list(limits)
+        self.dt_s = float(dt_s)
+        self.solver: BoxQPSolver = make_solver(solver) if isinstance(solver, str) else solver
+        self._box = JointBox(self.limits)
+        self.H = np.zeros((6, 6))
+        self.g = np.zeros(6)
+        self.lower_rad_s = self._box.lower
+        self.upper_rad_s = self._box.upper
+        self.qd_rad_s = np.zeros(6)
+        self._q_last = model.q_rad.copy()
+        self._qd_prev = np.zeros(6)
+
+    def reset(self) -> None:
+        """Forget the solver's warm start."""
+        self.solver.reset()
+
+    def step(self, q_rad: npt.ArrayLike, qd_prev_rad_s: npt.ArrayLike) -> ControlStep:
+        """Joint velocities [rad/s] for this cycle; never raises for numerical trouble.
+
+        Args:
+            q_rad: Measured joint positions [rad] (6,).
+            qd_prev_rad_s: Velocities commanded in the previous cycle [rad/s] (6,).
+
+        Raises:
+            ConfigurationError: if an input does not have shape (6,) (a programming error).
+        """
+        q = np.asarray(q_rad, dtype=float)
+        qd_prev = np.asarray(qd_prev_rad_s, dtype=float)
+        if q.shape != (6,) or qd_prev.shape != (6,):
+            raise ConfigurationError(
+                f"q and qd_prev need shape (6,), got {q.shape}, {qd_prev.shape}"
+            )
+        # One reduction per input: NaN or inf anywhere makes the dot product non-finite.
+        if not (isfinite(np.dot(q, q)) and isfinite(np.dot(qd_prev, qd_prev))):
+            return self._invalid_input(qd_prev)
+        self._q_last[:] = q
+        model, H, g, dt_s = self.model, self.H, self.g, self.dt_s
+        model.update(q)
+        H.fill(0.0)
+        g.fill(0.0)
+        for cost in self.costs:
+            cost.accumulate(H, g, model, dt_s)
+        self._box(q, qd_prev, dt_s)
+        lower, upper, qd = self.lower_rad_s, self.upper_rad_s, self.qd_rad_s
+        solved = (
+            isfinite(H.sum() + g.sum())
+            and self.solver.solve(H, g, lower, upper, qd)
+            and isfinite(np.dot(qd, qd))
+        )
+        status = SolveStatus.SOLVED if solved else SolveStatus.FALLBACK
+        if status == SolveStatus.SOLVED:
+            # Solvers meet the box only to their tolerance; the command must meet it exactly.
+            np.maximum(qd, lower, out=qd)
+            np.minimum(qd, upper, out=qd)
+        else:
+            self.solver.reset()
+            self._fallback(qd)
+        return ControlStep(qd.copy(), status, lower.copy(), upper.copy())
+
+    def _fallback(self, qd_out: np.ndarray) -> None:
+        """Decelerate toward zero as fast as the box allows: ``clip(0, lower, upper)``."""
+        np.maximum(self.lower_rad_s, 0.0, out=qd_out)
+        np.minimum(qd_out, self.upper_rad_s, out=qd_out)
+
+    def _invalid_input(self, qd_prev: np.ndarray) -> ControlStep:
+        if np.isfinite(qd_prev).all():
+            # Bound the stop by the last finite configuration and this previous command.
+            self._box(self._q_last, qd_prev, self.dt_s)
+            self._fallback(self.qd_rad_s)
+        else:
+            # Without a finite previous command nothing bounds the acceleration: stop outright.
+            self.lower_rad_s.fill(0.0)
+            self.upper_rad_s.fill(0.0)
+            self.qd_rad_s.fill(0.0)
+        self.solver.reset()
+        return ControlStep(
+            self.qd_rad_s.copy(),
+            SolveStatus.INVALID_INPUT,
+            self.lower_rad_s.copy(),
+            self.upper_rad_s.copy(),
+        )

@@ -1,0 +1,59 @@
+"""PostureCost: pull the joints toward a reference configuration."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import ConfigurationError
+from ..model import RobotModel
+
+
+class PostureCost:
+    r"""Joint posture cost ``1/2 sum_i w_i (qd_i - gain (q*_i - q_i) / dt)^2``.
+
+    Args:
+        weight: Weight per joint or one for all [1/(rad/s)^2]; multiplies the squared residual.
+        q_target_rad: Reference configuration [rad]; the first configuration seen by default.
+        gain: Fraction of the posture error corrected per cycle [-], in [0, 1].
+    """
+
+    def __init__(
+        self,
+        weight: float | npt.ArrayLike = 1e-3,
+        q_target_rad: npt.ArrayLike | None = None,
+        gain: float = 1.0,
+    ) -> None:
+        self.weight = np.broadcast_to(np.asarray(weight, dtype=float), (6,)).copy()
+        if not np.all(np.isfinite(self.weight)) or np.any(self.weight < 0.0):
+            raise ConfigurationError(f"weight must be finite and >= 0, got {weight!r}")
+        if not 0.0 <= gain <= 1.0:
+            raise ConfigurationError(f"gain must be in [0, 1], got {gain}")
+        self.gain = float(gain)
+        self.q_target_rad = np.zeros(6)
+        self._has_target = q_target_rad is not None
+        if q_target_rad is not None:
+            self.set_target(q_target_rad)
+        self._tmp = np.zeros(6)
+        self._factor = np.zeros(6)
+        self._factor_dt_s = 0.0
+
+    def set_target(self, q_rad: npt.ArrayLike) -> None:
+        """Set the reference configuration [rad]."""
+        q = np.asarray(q_rad, dtype=float)
+        if q.shape != (6,) or not np.all(np.isfinite(q)):
+            raise ConfigurationError(f"q_target_rad must be 6 finite values [rad], got {q_rad!r}")
+        self.q_target_rad[:] = q
+        self._has_target = True
+
+    def accumulate(self, H: np.ndarray, g: np.ndarray, model: RobotModel, dt_s: float) -> None:
+        """Add ``diag(w)`` to ``H`` (C-contiguous) and ``-w * gain * (q* - q) / dt`` to ``g``."""
+        if not self._has_target:
+            self.set_target(model.q_rad)
+        H.reshape(36)[::7] += self.weight
+        if dt_s != self._factor_dt_s:
+            self._factor = self.weight * (self.gain / dt_s)
+            self._factor_dt_s = dt_s
+        np.subtract(model.q_rad, self.q_target_rad, out=self._tmp)
+        self._tmp *= self._factor
+        g += self._tmp

@@ -1,0 +1,144 @@
+"""The per-cycle CSV log: ur_rtde column names where a quantity has one, written as it runs.
+
+Rows are formatted with one ``%`` operation into complete lines and written to an unbuffered
+file in chunks of ``flush_every`` rows with a single ``write`` each, so the file only ever
+holds complete rows: after Ctrl-C, an exception or a lost connection (:meth:`CycleLog.close`
+runs from the runner's ``finally``) it is complete up to the last cycle; after a hard kill at
+most the last ``flush_every - 1`` rows are missing, never half a row.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from types import TracebackType
+
+import numpy as np
+
+
+def _vector(name: str) -> list[str]:
+    return [f"{name}_{i}" for i in range(6)]
+
+
+STATE_COLUMNS: tuple[str, ...] = (
+    "timestamp",
+    *_vector("actual_q"),
+    *_vector("actual_qd"),
+    *_vector("actual_TCP_pose"),
+    *_vector("actual_TCP_force"),
+)
+"""Columns named as ur_rtde's ``startFileRecording`` names them."""
+
+LOG_COLUMNS: tuple[str, ...] = (
+    *STATE_COLUMNS,
+    *_vector("command_qd"),
+    *_vector("reference_pose"),
+    *_vector("target_pose"),
+    *_vector("filtered_force"),
+    *_vector("true_force"),
+    "qp_status",
+    "cycle_us",
+)
+"""Every column of a simulator log, in order (a log of the real arm has no ``true_force_*``)."""
+
+_TRUE = slice(LOG_COLUMNS.index("true_force_0"), LOG_COLUMNS.index("true_force_5") + 1)
+
+
+def log_columns(with_true_wrench: bool) -> tuple[str, ...]:
+    """The columns of a log with or without the simulator's ``true_force_*``."""
+    if with_true_wrench:
+        return LOG_COLUMNS
+    return tuple(c for c in LOG_COLUMNS if not c.startswith("true_force_"))
+
+
+class CycleLog:
+    """Incremental CSV writer of one row per control cycle.
+
+    Args:
+        path: File to create (parent directories are created; an existing file is replaced).
+        with_true_wrench: Write the simulator's ``true_force_0..5`` columns.
+        flush_every: Rows collected before one write to the file (1 = every row).
+    """
+
+    def __init__(
+        self, path: str | Path, with_true_wrench: bool = True, flush_every: int = 25
+    ) -> None:
+        if flush_every < 1:
+            raise ValueError(f"flush_every must be >= 1, got {flush_every}")
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.columns = log_columns(with_true_wrench)
+        self._with_true = with_true_wrench
+        self._flush_every = flush_every
+        n_float = len(self.columns) - 3  # timestamp, qp_status and cycle_us have own formats
+        self._format = ",".join(["%.6f"] + ["%.9g"] * n_float + ["%d", "%.1f"]) + "\n"
+        self._row = np.zeros(len(LOG_COLUMNS))
+        self._pending: list[str] = []
+        self.rows_written = 0
+        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        self._write_all((",".join(self.columns) + "\n").encode())
+
+    def write(
+        self,
+        timestamp_s: float,
+        q_rad: np.ndarray,
+        qd_rad_s: np.ndarray,
+        tcp_pose_base: np.ndarray,
+        wrench_tcp_base: np.ndarray,
+        command_qd_rad_s: np.ndarray,
+        reference_pose_base: np.ndarray,
+        target_pose_base: np.ndarray,
+        filtered_wrench_tcp_base: np.ndarray,
+        true_wrench_tcp_base: np.ndarray | None,
+        qp_status: int,
+        cycle_us: float,
+    ) -> None:
+        """Append one row (units and frames: see the README's log table)."""
+        r = self._row
+        r[0] = timestamp_s
+        r[1:7] = q_rad
+        r[7:13] = qd_rad_s
+        r[13:19] = tcp_pose_base
+        r[19:25] = wrench_tcp_base
+        r[25:31] = command_qd_rad_s
+        r[31:37] = reference_pose_base
+        r[37:43] = target_pose_base
+        r[43:49] = filtered_wrench_tcp_base
+        r[_TRUE] = np.nan if true_wrench_tcp_base is None else true_wrench_tcp_base
+        r[55] = qp_status
+        r[56] = cycle_us
+        values = r.tolist() if self._with_true else r[:49].tolist() + r[55:].tolist()
+        self._pending.append(self._format % tuple(values))
+        if len(self._pending) >= self._flush_every:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the collected rows to the file (one ``write`` call: only whole rows land)."""
+        if self._pending and self._fd is not None:
+            self._write_all("".join(self._pending).encode())
+            self.rows_written += len(self._pending)
+            self._pending.clear()
+
+    def _write_all(self, data: bytes) -> None:
+        assert self._fd is not None
+        view = memoryview(data)
+        while view:
+            view = view[os.write(self._fd, view):]
+
+    def close(self) -> None:
+        """Flush and close; safe to call twice."""
+        if self._fd is not None:
+            try:
+                self.flush()
+            finally:
+                os.close(self._fd)
+                self._fd = None
+
+    def __enter__(self) -> CycleLog:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()

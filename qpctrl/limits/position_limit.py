@@ -1,0 +1,80 @@
+r"""PositionLimit: joint position limits with a braking-distance bound."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import ConfigurationError
+from ..model import RobotModel
+
+
+class PositionLimit:
+    r"""Keep every joint able to stop at ``a_brake`` before its position limits.
+
+    After moving one cycle at ``qd`` the joint must still be able to stop before the limit at
+    deceleration ``a_brake``:
+
+    .. math:: q + \dot q\,dt + \frac{\dot q^2}{2 a} \le q_{max}
+       \;\Leftrightarrow\; \dot q \le a\left(-dt + \sqrt{dt^2 + 2 (q_{max} - q)/a}\right)
+
+    and symmetrically toward ``q_min``. If the previous command satisfied this bound, the
+    next bound is at least ``qd_prev - a dt``: with an :class:`AccelerationLimit` of at least
+    ``a_brake`` the bound can always be met, so the arm always stops before the limit. A joint
+    already beyond a limit gets the bound ``(q_max - q) / dt`` (return within one cycle), which
+    :func:`joint_box` caps by the velocity and acceleration windows.
+
+    Args:
+        q_limits: A :class:`RobotModel` (its URDF limits) or a pair ``(q_min_rad, q_max_rad)``.
+        a_brake_rad_s2: Deceleration assumed for stopping [rad/s^2], > 0; use at most the
+            acceleration limit.
+        margin_rad: Distance kept from the limits [rad], >= 0.
+    """
+
+    priority = 0
+
+    def __init__(
+        self,
+        q_limits: RobotModel | tuple[npt.ArrayLike, npt.ArrayLike],
+        a_brake_rad_s2: float | npt.ArrayLike = 10.0,
+        margin_rad: float = 0.0,
+    ) -> None:
+        if isinstance(q_limits, RobotModel):
+            q_min, q_max = q_limits.q_min_rad, q_limits.q_max_rad
+        else:
+            q_min, q_max = q_limits
+        self.q_min_rad = np.broadcast_to(np.asarray(q_min, dtype=float), (6,)) + margin_rad
+        self.q_max_rad = np.broadcast_to(np.asarray(q_max, dtype=float), (6,)) - margin_rad
+        self.a_brake_rad_s2 = np.broadcast_to(np.asarray(a_brake_rad_s2, dtype=float), (6,)).copy()
+        if not (np.all(np.isfinite(self.q_min_rad)) and np.all(np.isfinite(self.q_max_rad))):
+            raise ConfigurationError("position limits must be finite")
+        if np.any(self.q_min_rad >= self.q_max_rad):
+            raise ConfigurationError("q_min + margin must be below q_max - margin on every joint")
+        if not np.all(np.isfinite(self.a_brake_rad_s2)) or np.any(self.a_brake_rad_s2 <= 0.0):
+            raise ConfigurationError(f"a_brake_rad_s2 must be finite, > 0: {a_brake_rad_s2!r}")
+        self._two_over_a = 2.0 / self.a_brake_rad_s2
+        self._neg_a = -self.a_brake_rad_s2
+        self._d = np.zeros((2, 6))
+        self._t = np.zeros((2, 6))
+
+    def bounds(
+        self,
+        q_rad: np.ndarray,
+        qd_prev_rad_s: np.ndarray,
+        dt_s: float,
+        lower_out: np.ndarray,
+        upper_out: np.ndarray,
+    ) -> None:
+        """Write the braking-distance bounds [rad/s]."""
+        d, t = self._d, self._t
+        # Row 0: distance to q_min, row 1: distance to q_max [rad]; both sides in one pass.
+        np.subtract(q_rad, self.q_min_rad, out=d[0])
+        np.subtract(self.q_max_rad, q_rad, out=d[1])
+        np.multiply(d, self._two_over_a, out=t)
+        t += dt_s * dt_s
+        # Beyond a limit (d < -a dt^2 / 2) the root is clamped: the joint must move back.
+        np.maximum(t, 0.0, out=t)
+        np.sqrt(t, out=t)
+        t -= dt_s
+        np.multiply(t[0], self._neg_a, out=lower_out)
+        np.multiply(t[1], self.a_brake_rad_s2, out=upper_out)

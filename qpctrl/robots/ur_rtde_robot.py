@@ -1,0 +1,252 @@
+"""The real UR5e (or anything that speaks its protocols) through ur_rtde at 500 Hz.
+
+ur_rtde is an optional dependency (``pip install 'qpctrl[ur]'``), imported when a
+:class:`URRobot` is created. Each cycle: ``initPeriod`` -> state from RTDEReceiveInterface ->
+``speedJ(qd, a, dt)`` -> ``waitPeriod``. The RTDE watchdog is armed with the first speedJ of the
+control loop (not before: a blocking ``moveJ`` to the home pose sends nothing while it runs) and
+refreshed by every command, or by ``kickWatchdog`` in a cycle without one, so the arm stops by
+itself if this process dies. ``close`` (and leaving the context manager, on any exception or
+Ctrl-C) sends ``speedStop``, stops the control script and disconnects.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+from types import ModuleType, TracebackType
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import ConfigurationError, RobotConnectionError, RobotError, SafetyStopError
+from .robot import RobotState
+
+QD_MAX_RAD_S = 3.14
+"""ur_rtde's client-side speed check for speedJ and moveJ [rad/s]."""
+A_MAX_RAD_S2 = 40.0
+"""ur_rtde's client-side acceleration check [rad/s^2]."""
+STALE_TIMEOUT_S = 0.5
+"""No new state for this long during a moveJ means the connection is lost [s]."""
+
+
+def _import_ur_rtde() -> tuple[ModuleType, ModuleType]:
+    try:
+        import rtde_control
+        import rtde_receive
+    except ImportError as exc:
+        raise RobotConnectionError(
+            "the real arm needs ur_rtde, which is not installed: pip install 'qpctrl[ur]'"
+        ) from exc
+    return rtde_control, rtde_receive
+
+
+class URRobot:
+    """A UR e-Series arm driven with speedJ over RTDE; implements :class:`qpctrl.robots.Robot`.
+
+    Args:
+        host: The robot's address (``127.0.0.1`` for ``qpctrl sim-server``).
+        frequency_hz: RTDE and control frequency [Hz]; 500 on e-Series.
+        watchdog_hz: The arm stops if no command arrives for ``1 / watchdog_hz`` [s].
+        stop_deceleration_rad_s2: Deceleration of ``close``'s speedStop [rad/s^2].
+    """
+
+    real_time = True
+    """Wall-clock pacing: deadline overruns matter."""
+
+    def __init__(
+        self,
+        host: str,
+        frequency_hz: float = 500.0,
+        watchdog_hz: float = 50.0,
+        stop_deceleration_rad_s2: float = 10.0,
+    ) -> None:
+        if not isinstance(host, str) or not host.strip():
+            raise ConfigurationError(f"host must be the robot's address, got {host!r}")
+        if not (isinstance(frequency_hz, int | float) and 0.0 < frequency_hz <= 500.0):
+            raise ConfigurationError(f"frequency_hz must be in (0, 500], got {frequency_hz!r}")
+        if not (isinstance(watchdog_hz, int | float) and 0.0 < watchdog_hz <= frequency_hz):
+            raise ConfigurationError(
+                f"watchdog_hz must be in (0, frequency_hz={frequency_hz}], got {watchdog_hz!r}")
+        if not (isinstance(stop_deceleration_rad_s2, int | float)
+                and 0.0 < stop_deceleration_rad_s2 <= A_MAX_RAD_S2):
+            raise ConfigurationError(f"stop_deceleration_rad_s2 must be in (0, {A_MAX_RAD_S2}], "
+                                     f"got {stop_deceleration_rad_s2!r}")
+        rtde_control, rtde_receive = _import_ur_rtde()
+        self.host = host
+        self.dt_s = 1.0 / frequency_hz
+        self.watchdog_hz = float(watchdog_hz)
+        self.stop_deceleration_rad_s2 = float(stop_deceleration_rad_s2)
+        self._receive: Any = None
+        self._control: Any = None
+        self._closed = False
+        self._watchdog_armed = False
+        self._commanded = False
+        self._t_start: Any = None
+        try:
+            self._receive = rtde_receive.RTDEReceiveInterface(host, frequency_hz)
+            self._control = rtde_control.RTDEControlInterface(host, frequency_hz)
+        except RuntimeError as exc:
+            self._disconnect()
+            raise RobotConnectionError(f"cannot connect to the UR at {host}: {exc}") from exc
+
+    # --- state ---------------------------------------------------------------------------------
+    def read_state(self) -> RobotState:
+        """The latest RTDE state; a lost connection raises :class:`RobotConnectionError`."""
+        r = self._receive
+        try:
+            if r is None or not r.isConnected():
+                raise RobotConnectionError(f"lost the RTDE connection to {self.host}")
+            return RobotState(
+                timestamp_s=r.getTimestamp(),
+                q_rad=np.array(r.getActualQ()),
+                qd_rad_s=np.array(r.getActualQd()),
+                tcp_pose_base=np.array(r.getActualTCPPose()),
+                wrench_tcp_base=np.array(r.getActualTCPForce()),
+                protective_stop=bool(r.isProtectiveStopped()),
+                emergency_stop=bool(r.isEmergencyStopped()),
+            )
+        except RuntimeError as exc:
+            raise RobotConnectionError(f"RTDE receive from {self.host} failed: {exc}") from exc
+
+    # --- commands ------------------------------------------------------------------------------
+    def command_velocity(self, qd_rad_s: np.ndarray, acceleration_rad_s2: float) -> None:
+        """``speedJ(qd, a, dt)``; arms the watchdog on the first call."""
+        qd = _checked_vector(qd_rad_s, "qd_rad_s")
+        if np.any(np.abs(qd) > QD_MAX_RAD_S):
+            raise ConfigurationError(f"speedJ speeds must be within +-{QD_MAX_RAD_S} rad/s, "
+                                     f"got {qd.tolist()}")
+        _check_scalar(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
+        if not self._watchdog_armed:
+            self._call("setWatchdog", self.watchdog_hz)
+            self._watchdog_armed = True
+        self._call("speedJ", qd.tolist(), float(acceleration_rad_s2), self.dt_s)
+        self._commanded = True
+
+    def stop(self, deceleration_rad_s2: float) -> None:
+        """``speedStop(a)``."""
+        _check_scalar(deceleration_rad_s2, "deceleration_rad_s2", A_MAX_RAD_S2)
+        self._call("speedStop", float(deceleration_rad_s2))
+        self._commanded = True
+
+    def zero_ft_sensor(self) -> None:
+        """``zeroFtSensor``: the reading at this moment becomes zero."""
+        self._call("zeroFtSensor")
+        self._commanded = True
+
+    def move_to(self, q_rad: np.ndarray, speed_rad_s: float, acceleration_rad_s2: float) -> None:
+        """``moveJ`` and wait until the arm rests there (before the control loop: home pose).
+
+        The move is sent asynchronously and watched every period, so a lost connection, a
+        safety stop or a move that does not arrive in time raises instead of blocking forever.
+        """
+        q = _checked_vector(q_rad, "q_rad")
+        _check_scalar(speed_rad_s, "speed_rad_s", QD_MAX_RAD_S)
+        _check_scalar(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
+        if self._watchdog_armed:
+            raise RobotError("move_to is for before the control loop (the watchdog is armed)")
+        start = self.read_state()
+        distance = float(np.max(np.abs(q - start.q_rad)))
+        budget_s = 3.0 + 2.0 * (distance / speed_rad_s + speed_rad_s / acceleration_rad_s2)
+        self._call("moveJ", q.tolist(), float(speed_rad_s), float(acceleration_rad_s2), True)
+        last_timestamp, last_change = start.timestamp_s, time.monotonic()
+        deadline = last_change + budget_s
+        while True:
+            self.start_cycle()
+            state = self.read_state()
+            now = time.monotonic()
+            if state.emergency_stop or state.protective_stop:
+                raise SafetyStopError("moveJ interrupted by a safety stop")
+            if state.timestamp_s != last_timestamp:
+                last_timestamp, last_change = state.timestamp_s, now
+            elif now - last_change > STALE_TIMEOUT_S:
+                raise RobotConnectionError(f"{self.host} stopped sending state during moveJ")
+            if (float(np.max(np.abs(state.q_rad - q))) < 1e-3
+                    and float(np.max(np.abs(state.qd_rad_s))) < 1e-3
+                    and self._control.getAsyncOperationProgress() < 0):
+                return
+            if now > deadline:
+                raise RobotError(f"moveJ did not arrive within {budget_s:.1f} s")
+            self.end_cycle()
+
+    def _call(self, name: str, *args: Any) -> None:
+        """Call an RTDEControlInterface command; a refusal raises with the robot's reason."""
+        if self._control is None:
+            raise RobotConnectionError(f"not connected to {self.host}")
+        try:
+            ok = getattr(self._control, name)(*args)
+        except RuntimeError as exc:
+            raise RobotConnectionError(f"{name} to {self.host} failed: {exc}") from exc
+        if ok is False:
+            raise self._refusal(name)
+
+    def _refusal(self, name: str) -> RobotError:
+        try:
+            if self._receive is not None and self._receive.isEmergencyStopped():
+                return SafetyStopError(f"{name} refused: the arm is in an emergency stop")
+            if self._receive is not None and self._receive.isProtectiveStopped():
+                return SafetyStopError(f"{name} refused: the arm is in a protective stop")
+            if not self._control.isConnected():
+                return RobotConnectionError(f"{name} failed: lost the connection to {self.host}")
+        except RuntimeError as exc:
+            return RobotConnectionError(f"{name} failed and {self.host} does not answer: {exc}")
+        return RobotError(f"{name} refused by the controller at {self.host} (is the control "
+                          f"script running and the arm in remote control?)")
+
+    # --- pacing --------------------------------------------------------------------------------
+    def start_cycle(self) -> None:
+        """``initPeriod``."""
+        self._commanded = False
+        if self._control is not None:
+            self._t_start = self._control.initPeriod()
+
+    def end_cycle(self) -> None:
+        """Keep the watchdog fed, then ``waitPeriod`` until the 2 ms period is over."""
+        if self._watchdog_armed and not self._commanded:
+            self._call("kickWatchdog")
+        if self._control is not None and self._t_start is not None:
+            self._control.waitPeriod(self._t_start)
+        self._t_start = None
+
+    # --- shutdown ------------------------------------------------------------------------------
+    def close(self) -> None:
+        """speedStop, stop the control script, disconnect; safe to call twice, never raises."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._control is not None:
+            for name, args in (("speedStop", (self.stop_deceleration_rad_s2,)),
+                               ("stopScript", ())):
+                # A failure means the connection is gone: the watchdog has stopped the arm.
+                with contextlib.suppress(RuntimeError):
+                    getattr(self._control, name)(*args)
+        self._disconnect()
+
+    def _disconnect(self) -> None:
+        for iface in (self._control, self._receive):
+            if iface is not None:
+                with contextlib.suppress(RuntimeError):
+                    iface.disconnect()
+        self._control = None
+        self._receive = None
+
+    def __enter__(self) -> URRobot:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+def _checked_vector(value: np.ndarray, name: str) -> np.ndarray:
+    v = np.asarray(value, dtype=float)
+    if v.shape != (6,) or not np.all(np.isfinite(v)):
+        raise ConfigurationError(f"{name} must be 6 finite numbers, got {value!r}")
+    return v
+
+
+def _check_scalar(value: float, name: str, upper: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and 0.0 < value <= upper):
+        raise ConfigurationError(f"{name} must be in (0, {upper}], got {value!r}")

@@ -1,0 +1,297 @@
+"""The 500 Hz loop: read state -> controller -> safety guard -> command -> log, every cycle.
+
+:func:`run_loop` reads top to bottom as one cycle does. Before the loop it zeroes the F/T
+sensor, collects the controller's still wrench samples at zero velocity and starts the
+controller. Every way out of the loop — the end of the run, a controller fault, a bad or stale
+state, a safety stop, a lost connection, a persistent deadline overrun, Ctrl-C — goes through
+the same stop: ``speedStop`` within the acceleration limit, cycles logged until the arm is at
+rest, the log closed complete. Only an unexpected error (a bug) is re-raised, after the stop.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+from tqdm import tqdm
+
+from .cycle_log import CycleLog
+from .exceptions import ConfigurationError, RobotError
+from .robots.robot import Robot, RobotState
+from .safety import CommandGuard, SafetyLimits
+
+SETTLE_CYCLES = 5
+"""Cycles at rest after zeroing the F/T sensor before the still samples are collected."""
+QP_STATUS_STOPPING = -1
+"""``qp_status`` of the rows logged while the runner stops the arm (no controller call)."""
+
+
+@dataclass
+class CycleCommand:
+    """What a controller returns each cycle: the command and what the log records.
+
+    Attributes:
+        qd_rad_s: Joint velocity command [rad/s] for speedJ.
+        acceleration_rad_s2: speedJ acceleration [rad/s^2] (leading axis).
+        reference_pose_base: Nominal TCP target before admittance ``(x, y, z, rx, ry, rz)``.
+        target_pose_base: TCP target after admittance, same convention.
+        filtered_wrench_tcp_base: Filtered, bias-free wrench [N, Nm], TCP, base orientation.
+        qp_status: Solver status (0 = solved; see :class:`qpctrl.controller.SolveStatus`).
+        fault: A reason to stop the run, or ``None``.
+    """
+
+    qd_rad_s: np.ndarray
+    acceleration_rad_s2: float
+    reference_pose_base: np.ndarray
+    target_pose_base: np.ndarray
+    filtered_wrench_tcp_base: np.ndarray
+    qp_status: int = 0
+    fault: str | None = None
+
+
+class CycleController(Protocol):
+    """A controller the runner drives: one :meth:`update` per cycle."""
+
+    bias_samples: int
+    """Still wrench samples the runner collects before :meth:`start` (0 = none)."""
+
+    def start(self, state: RobotState, still_wrench_samples_tcp_base: np.ndarray) -> None:
+        """Called once before the loop with the state and the (N, 6) still wrench samples."""
+        ...
+
+    def update(self, state: RobotState) -> CycleCommand:
+        """One cycle: from the measured state to the command."""
+        ...
+
+
+@dataclass
+class RunResult:
+    """What happened in a run (the log has the per-cycle detail).
+
+    Attributes:
+        cycles: Control cycles run (controller called), excluding the final stop.
+        stop_cycles: Cycles logged while stopping the arm at the end.
+        duration_s: Controller time covered by the control cycles [s].
+        overruns: Cycles whose work (read to log) exceeded the period.
+        max_consecutive_overruns: Longest run of consecutive overruns.
+        guard_interventions: Cycles in which the guard changed the controller's command.
+        faults: Controller faults (exception, reported fault or non-finite command).
+        stop_reason: Why the run ended early, or ``None`` if it ran its duration.
+        interrupted: The run was ended by Ctrl-C.
+        cycle_us_max: Largest compute time [us] (state read to command sent).
+        log_path: The cycle log.
+    """
+
+    cycles: int = 0
+    stop_cycles: int = 0
+    duration_s: float = 0.0
+    overruns: int = 0
+    max_consecutive_overruns: int = 0
+    guard_interventions: int = 0
+    faults: int = 0
+    stop_reason: str | None = None
+    interrupted: bool = False
+    cycle_us_max: float = 0.0
+    log_path: Path = field(default_factory=Path)
+
+    @property
+    def completed(self) -> bool:
+        """The run lasted its full duration."""
+        return self.stop_reason is None
+
+
+class _StopRunError(Exception):
+    """Internal: leave the control loop for the safe stop, with a reason."""
+
+
+def run_loop(
+    robot: Robot,
+    controller: CycleController,
+    duration_s: float,
+    log_path: str | Path,
+    limits: SafetyLimits | None = None,
+    *,
+    progress: bool = True,
+    overrun_limit: int = 10,
+    stale_cycles: int = 5,
+    flush_every: int = 25,
+) -> RunResult:
+    """Run ``controller`` on ``robot`` for ``duration_s`` [s], logging every cycle.
+
+    Args:
+        limits: What nothing sent may exceed; the UR5e's speedJ limits by default.
+        progress: Show a progress bar (only on a terminal, and only for a simulated robot).
+        overrun_limit: Consecutive deadline overruns that stop a real-time robot.
+        stale_cycles: Cycles with a non-advancing timestamp that count as a stale state.
+        flush_every: Log rows per write to the file.
+    """
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise ConfigurationError(f"duration_s must be a finite number > 0, got {duration_s!r}")
+    dt_s = robot.dt_s
+    guard = CommandGuard(limits if limits is not None else SafetyLimits(), dt_s, stale_cycles)
+    real_time = bool(getattr(robot, "real_time", True))
+    result = RunResult(log_path=Path(log_path))
+    n_cycles = round(duration_s / dt_s)
+    period_us = dt_s * 1e6
+    log = CycleLog(log_path, with_true_wrench=not real_time, flush_every=flush_every)
+    bar = tqdm(total=n_cycles, unit="cycle", mininterval=0.5, leave=False,
+               disable=not progress or real_time or not sys.stderr.isatty())
+    last = _CycleRecord()
+    try:
+        with robot:
+            try:
+                state = _prepare(robot, controller, guard)
+                consecutive = 0
+                for i in range(n_cycles):
+                    robot.start_cycle()
+                    last.open = True
+                    t0 = time.perf_counter()
+                    # 1. read state
+                    state = last.state = robot.read_state()
+                    problem = guard.check_state(state)
+                    if problem is not None:
+                        raise _StopRunError(problem)
+                    # 2. controller: wrench pipeline, admittance, QP
+                    try:
+                        command = controller.update(state)
+                    except Exception as exc:  # a controller bug must not crash mid-motion
+                        result.faults += 1
+                        reason = f"controller fault: {type(exc).__name__}: {exc}"
+                        raise _StopRunError(reason) from exc
+                    if command.fault is not None:
+                        result.faults += 1
+                        raise _StopRunError(f"controller fault: {command.fault}")
+                    # 3. safety guard: inside velocity, acceleration and position limits
+                    qd_safe = guard.filter(state, command.qd_rad_s)
+                    if qd_safe is None:
+                        result.faults += 1
+                        raise _StopRunError("controller fault: non-finite command")
+                    result.guard_interventions += guard.intervened
+                    # 4. command
+                    robot.command_velocity(qd_safe, guard.acceleration(command.acceleration_rad_s2))
+                    cycle_us = (time.perf_counter() - t0) * 1e6
+                    # 5. log
+                    last.update(command)
+                    _log_row(log, state, qd_safe, last, command.qp_status, cycle_us)
+                    last.state = None
+                    busy_us = (time.perf_counter() - t0) * 1e6
+                    result.cycles = i + 1
+                    result.cycle_us_max = max(result.cycle_us_max, cycle_us)
+                    consecutive = consecutive + 1 if busy_us > period_us else 0
+                    result.overruns += consecutive > 0
+                    result.max_consecutive_overruns = max(result.max_consecutive_overruns,
+                                                          consecutive)
+                    if real_time and consecutive >= overrun_limit:
+                        raise _StopRunError(f"deadline overrun: {consecutive} cycles in a row over "
+                                       f"{period_us:.0f} us")
+                    if i % 50 == 49:
+                        bar.update(50)
+                    robot.end_cycle()
+                    last.open = False
+            except _StopRunError as stop:
+                result.stop_reason = str(stop)
+            except RobotError as exc:
+                result.stop_reason = f"robot error: {exc}"
+            except KeyboardInterrupt:
+                result.stop_reason = "interrupted (Ctrl-C)"
+                result.interrupted = True
+            result.duration_s = result.cycles * dt_s
+            _safe_stop(robot, guard, log, last, result)
+    finally:
+        bar.close()
+        log.close()
+    return result
+
+
+def _prepare(robot: Robot, controller: CycleController, guard: CommandGuard) -> RobotState:
+    """Zero the sensor, collect still samples at zero velocity, start the controller."""
+    robot.zero_ft_sensor()
+    n = max(0, int(controller.bias_samples))
+    samples = np.empty((n, 6))
+    zero = np.zeros(6)
+    state = robot.read_state()
+    # The first packages after zeroFtSensor may still carry the old wrench: skip them.
+    for i in range(-SETTLE_CYCLES, n):
+        robot.start_cycle()
+        state = robot.read_state()
+        problem = guard.check_state(state)
+        if problem is not None:
+            raise _StopRunError(f"during bias calibration: {problem}")
+        if i >= 0:
+            samples[i] = state.wrench_tcp_base
+        robot.command_velocity(zero, guard.a_stop_rad_s2)
+        robot.end_cycle()
+    state = robot.read_state()
+    problem = guard.check_state(state)
+    if problem is not None:
+        raise _StopRunError(problem)
+    guard.reset(state)
+    controller.start(state, samples)
+    return state
+
+
+class _CycleRecord:
+    """Where the loop stands: cycle open, state read but not logged, last controller outputs.
+
+    The last outputs are logged again while stopping; the stop logs an unlogged state first
+    and ends an open cycle, so the log's timestamps stay one period apart.
+    """
+
+    def __init__(self) -> None:
+        self.open = False
+        self.state: RobotState | None = None
+        self.reference_pose_base = np.full(6, np.nan)
+        self.target_pose_base = np.full(6, np.nan)
+        self.filtered_wrench_tcp_base = np.full(6, np.nan)
+
+    def update(self, command: CycleCommand) -> None:
+        self.reference_pose_base = command.reference_pose_base
+        self.target_pose_base = command.target_pose_base
+        self.filtered_wrench_tcp_base = command.filtered_wrench_tcp_base
+
+
+def _log_row(log: CycleLog, state: RobotState, qd_sent: np.ndarray, last: _CycleRecord,
+             qp_status: int, cycle_us: float) -> None:
+    log.write(state.timestamp_s, state.q_rad, state.qd_rad_s, state.tcp_pose_base,
+              state.wrench_tcp_base, qd_sent, last.reference_pose_base, last.target_pose_base,
+              last.filtered_wrench_tcp_base, state.true_wrench_tcp_base, qp_status, cycle_us)
+
+
+def _safe_stop(robot: Robot, guard: CommandGuard, log: CycleLog, last: _CycleRecord,
+               result: RunResult) -> None:
+    """speedStop, then log cycles until the arm is at rest (bounded); never raises."""
+    try:
+        robot.stop(guard.a_stop_rad_s2)
+    except Exception as exc:  # the arm may be gone; its own watchdog or safety stops it
+        _note(result, f"speedStop failed: {exc}")
+        return
+    max_cycles = guard.stop_cycles_needed() + 50
+    try:
+        if last.open:  # the cycle the run ended in: log its state, then end it
+            if last.state is not None:
+                _log_row(log, last.state, guard.stopping_command(), last, QP_STATUS_STOPPING, 0.0)
+                result.stop_cycles += 1
+            robot.end_cycle()
+        for _ in range(max_cycles):
+            robot.start_cycle()
+            t0 = time.perf_counter()
+            state = robot.read_state()
+            qd_expected = guard.stopping_command()
+            _log_row(log, state, qd_expected, last, QP_STATUS_STOPPING,
+                     (time.perf_counter() - t0) * 1e6)
+            result.stop_cycles += 1
+            robot.end_cycle()
+            if not np.any(qd_expected) and float(np.max(np.abs(state.qd_rad_s))) < 1e-3:
+                break
+    except (Exception, KeyboardInterrupt) as exc:  # the stop is commanded; stop logging
+        note = "interrupted" if isinstance(exc, KeyboardInterrupt) else str(exc)
+        _note(result, f"while stopping: {note}")
+
+
+def _note(result: RunResult, note: str) -> None:
+    result.stop_reason = note if result.stop_reason is None else f"{result.stop_reason}; {note}"

@@ -1,0 +1,101 @@
+"""One ProxSuite dense QP with box constraints, created once, updated in place, warm-started."""
+
+from __future__ import annotations
+
+import numpy as np
+import proxsuite
+
+#: Absolute stopping tolerance on the primal and dual residuals [units of g, rad/s].
+#: ProxSuite's default 1e-5 lets a warm start stop on the previous cycle's solution: from one
+#: 2 ms cycle to the next the gradient moves by only ~1e-4..1e-3, so the old solution already
+#: "converges" and the command lags the target. 1e-9 is far below any per-cycle change and
+#: still well above double precision for the 6x6 problem.
+EPS_ABS = 1e-9
+#: Relative tolerance: 0 so that the absolute tolerance alone decides (no scale-dependent stop).
+EPS_REL = 0.0
+#: ProxSuite does not check complementarity by default: with box constraints it then reports
+#: PROXQP_SOLVED at points up to ~4e-5 away from the optimum (residuals 1e-10, a box bound
+#: "active" in the dual but not in the primal). Checking the duality gap removes that.
+EPS_DUALITY_GAP_ABS = 1e-9
+#: Iteration cap: a 6-variable box QP converges in a handful of iterations; hitting this is a
+#: failure reported as such, not a hang in the control loop.
+MAX_ITER = 200
+
+
+class ProxsuiteBoxSolver:
+    """ProxSuite ``proxqp.dense.QP(n, 0, 0, box_constraints=True)`` used every cycle.
+
+    Args:
+        n: Number of variables.
+        eps_abs, eps_rel: Stopping tolerances on the residuals (see :data:`EPS_ABS`).
+        eps_duality_gap_abs: Duality-gap tolerance; ``None`` leaves ProxSuite's default (no
+            duality-gap check).
+
+    The first call initialises the QP; each later call updates ``H``, ``g`` and the box in
+    place and warm-starts from the previous primal-dual solution.
+    """
+
+    name = "proxsuite"
+
+    def __init__(
+        self,
+        n: int = 6,
+        eps_abs: float = EPS_ABS,
+        eps_rel: float = EPS_REL,
+        eps_duality_gap_abs: float | None = EPS_DUALITY_GAP_ABS,
+    ) -> None:
+        self.n = n
+        self.eps_abs = eps_abs
+        self.eps_rel = eps_rel
+        self.eps_duality_gap_abs = eps_duality_gap_abs
+        self._qp = self._make_qp()
+        self._initialised = False
+        self.iterations = 0
+
+    def _make_qp(self) -> proxsuite.proxqp.dense.QP:
+        qp = proxsuite.proxqp.dense.QP(self.n, 0, 0, True)
+        qp.settings.eps_abs = self.eps_abs
+        qp.settings.eps_rel = self.eps_rel
+        qp.settings.max_iter = MAX_ITER
+        if self.eps_duality_gap_abs is not None:
+            qp.settings.check_duality_gap = True
+            qp.settings.eps_duality_gap_abs = self.eps_duality_gap_abs
+            qp.settings.eps_duality_gap_rel = 0.0
+        qp.settings.verbose = False
+        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        return qp
+
+    def reset(self) -> None:
+        """Start the next solve cold, from a freshly created QP."""
+        self._qp = self._make_qp()
+        self._initialised = False
+
+    def solve(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        x_out: np.ndarray,
+    ) -> bool:
+        """Solve the box QP; True when ProxSuite reports PROXQP_SOLVED."""
+        qp = self._qp
+        try:
+            if self._initialised:
+                qp.update(H=H, g=g, l_box=lower, u_box=upper)
+            else:
+                qp.init(H, g, None, None, None, None, None, lower, upper)
+                self._initialised = True
+            qp.solve()
+        except (RuntimeError, ValueError):
+            # ProxSuite raises on malformed input (e.g. NaN detected in checks); start over.
+            self.reset()
+            return False
+        info = qp.results.info
+        self.iterations = info.iter
+        x_out[:] = qp.results.x
+        if info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+            # A bad iterate must not seed the next cycle.
+            self.reset()
+            return False
+        return True

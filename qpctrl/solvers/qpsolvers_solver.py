@@ -1,0 +1,59 @@
+"""Box QP through qpsolvers (daqp, quadprog, osqp, proxqp), for comparison with ProxSuite."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import qpsolvers
+
+from ..exceptions import ConfigurationError
+
+QPSOLVERS_BACKENDS = ("daqp", "quadprog", "osqp", "proxqp")
+
+
+class QpsolversBoxSolver:
+    """Solve each cycle's box QP with ``qpsolvers.solve_qp(..., solver=name)``.
+
+    Stateless apart from the previous solution, passed as ``initvals`` to the backends that
+    use it. Slower than :class:`ProxsuiteBoxSolver` (qpsolvers builds the problem per call).
+    """
+
+    def __init__(self, name: str) -> None:
+        if name not in QPSOLVERS_BACKENDS:
+            raise ConfigurationError(f"unknown qpsolvers backend {name!r}: {QPSOLVERS_BACKENDS}")
+        if name not in qpsolvers.available_solvers:
+            raise ConfigurationError(f"qpsolvers backend {name!r} is not installed")
+        self.name = name
+        self._x_prev: np.ndarray | None = None
+        self._kwargs: dict[str, Any] = {}
+        if name == "osqp":
+            self._kwargs = {"eps_abs": 1e-9, "eps_rel": 0.0, "polish": True}
+        elif name == "proxqp":
+            self._kwargs = {"eps_abs": 1e-9, "eps_rel": 0.0}
+
+    def reset(self) -> None:
+        """Forget the previous solution."""
+        self._x_prev = None
+
+    def solve(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        x_out: np.ndarray,
+    ) -> bool:
+        """Solve the box QP; True when the backend returns a finite solution."""
+        try:
+            x = qpsolvers.solve_qp(
+                H, g, lb=lower, ub=upper, solver=self.name, initvals=self._x_prev, **self._kwargs
+            )
+        except Exception:  # backends raise many types; a failure is a status, not a crash
+            x = None
+        if x is None or not np.all(np.isfinite(x)):
+            self._x_prev = None
+            return False
+        x_out[:] = x
+        self._x_prev = x_out.copy()
+        return True

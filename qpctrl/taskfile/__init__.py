@@ -1,0 +1,34 @@
+"""Task files: what the arm should do, its limits and gains, in TOML, checked on load."""
+
+from __future__ import annotations
+
+from .loader import load_task, parse_task
+from .spec import (
+    AdmittanceSpec,
+    BaselineSpec,
+    BiasSpec,
+    DisturbanceSpec,
+    FilterSpec,
+    LimitsSpec,
+    QpSpec,
+    ReferenceSpec,
+    RobotSpec,
+    TaskInfo,
+    TaskSpec,
+)
+
+__all__ = [
+    "AdmittanceSpec",
+    "BaselineSpec",
+    "BiasSpec",
+    "DisturbanceSpec",
+    "FilterSpec",
+    "LimitsSpec",
+    "QpSpec",
+    "ReferenceSpec",
+    "RobotSpec",
+    "TaskInfo",
+    "TaskSpec",
+    "load_task",
+    "parse_task",
+]

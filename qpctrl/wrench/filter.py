@@ -1,0 +1,198 @@
+"""The wrench filter interface: one 6-axis sample in, the current estimate out.
+
+Every filter shares the input checks here, so a NaN/inf, out-of-range or spike sample never
+reaches a filter's state: it is rejected, counted and the estimate is held. The controller
+reads :attr:`WrenchFilter.consecutive_rejected` to stop on a persistent sensor fault.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import ConfigurationError
+
+#: Datasheet range of the e-Series built-in F/T sensor (50 N, 10 Nm), *unverified* figures.
+SENSOR_RANGE_WRENCH = np.array([50.0, 50.0, 50.0, 10.0, 10.0, 10.0])
+#: A sample beyond twice the sensor range is not a reading but a glitch: rejected by default.
+DEFAULT_VALID_RANGE = 2.0 * SENSOR_RANGE_WRENCH
+#: Measured at rest on a real UR e-Series (shared/data/real-ur-ft): force [N], torque [Nm] std.
+UR_NOISE_STD_WRENCH = np.array([0.2, 0.2, 0.2, 0.005, 0.005, 0.005])
+DEFAULT_DT_S = 0.002
+
+
+def six_vector(value: npt.ArrayLike, name: str, positive: bool = False) -> np.ndarray:
+    """A scalar or 6 entries as a float (6,) array; raises ConfigurationError otherwise."""
+    array = np.array(value, dtype=float)
+    if array.ndim == 0:
+        array = np.full(6, float(array))
+    if array.shape != (6,):
+        raise ConfigurationError(f"{name} needs 1 or 6 entries, got shape {array.shape}")
+    if not np.all(np.isfinite(array)) or (positive and np.any(array <= 0.0)):
+        kind = "positive and finite" if positive else "finite"
+        raise ConfigurationError(f"{name} must be {kind}, got {array.tolist()}")
+    return array
+
+
+class WrenchFilter:
+    """Base of every wrench filter and pipeline step: validation, hold, counters.
+
+    A subclass implements :meth:`_initialise` (state from the first accepted sample) and
+    :meth:`_step` (one accepted sample); both write :attr:`_estimate` in place. A subclass
+    with a time-invariant form at its design step may implement :meth:`_run_regular` to
+    filter a block of samples at once (used offline by ``qpctrl filters compare``).
+
+    Args:
+        dt_s: Design time step [s]; the filter adapts to other steps (see each filter).
+        valid_range: Per-axis bound [N, Nm] beyond which a sample is rejected (default
+            twice the sensor range). NaN and inf are always rejected.
+        spike_threshold: Per-axis jump [N, Nm] from the last accepted sample beyond which a
+            sample is taken for a spike and rejected (None: no spike gate).
+        spike_max_samples: A jump that persists longer than this many samples is a real
+            change, not a spike: the next sample is accepted.
+        max_dt_s: A time step longer than this [s] is a gap: the filter restarts from the
+            sample (counted in :attr:`gap_count`).
+
+    Counters (since :meth:`reset`): ``rejected_count`` (total), ``consecutive_rejected``
+    (in a row up to now, 0 after an accepted sample), ``gap_count``; ``last_rejection``
+    names the reason of the latest rejection.
+    """
+
+    name = "filter"
+
+    def __init__(
+        self,
+        *,
+        dt_s: float = DEFAULT_DT_S,
+        valid_range: npt.ArrayLike = DEFAULT_VALID_RANGE,
+        spike_threshold: npt.ArrayLike | None = None,
+        spike_max_samples: int = 2,
+        max_dt_s: float = 0.1,
+    ) -> None:
+        if not (dt_s > 0.0 and np.isfinite(dt_s)):
+            raise ConfigurationError(f"dt_s must be a positive time step [s], got {dt_s}")
+        if not max_dt_s > dt_s:
+            raise ConfigurationError(f"max_dt_s ({max_dt_s}) must exceed dt_s ({dt_s})")
+        self.dt_s = float(dt_s)
+        self.max_dt_s = float(max_dt_s)
+        self._valid_range = six_vector(valid_range, "valid_range", positive=True)
+        self._spike = (
+            None if spike_threshold is None
+            else six_vector(spike_threshold, "spike_threshold", positive=True)
+        )
+        self._spike_max = int(spike_max_samples)
+        self._estimate = np.zeros(6)
+        self._work = np.empty(6)
+        self._ok = np.empty(6, dtype=bool)
+        self._last_raw = np.zeros(6)
+        self.reset()
+
+    # -- public interface -------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the state and the counters; the next accepted sample starts the filter."""
+        self._initialised = False
+        self._spike_run = 0
+        self._estimate[:] = 0.0
+        self.rejected_count = 0
+        self.consecutive_rejected = 0
+        self.gap_count = 0
+        self.last_rejection: str | None = None
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """Current estimate (6,) [N, Nm]; owned by the filter, overwritten by :meth:`update`."""
+        return self._estimate
+
+    @property
+    def initialised(self) -> bool:
+        """True once a sample was accepted since :meth:`reset`."""
+        return self._initialised
+
+    def update(self, wrench: np.ndarray, dt_s: float) -> np.ndarray:
+        """Filter one sample ``wrench`` (6,) [N, Nm] taken ``dt_s`` [s] after the previous one.
+
+        Returns the current estimate (the filter's own buffer: copy it to keep it).
+        """
+        reason = self._check(wrench, dt_s)
+        if reason is not None:
+            self.rejected_count += 1
+            self.consecutive_rejected += 1
+            self.last_rejection = reason
+            return self._estimate
+        self.consecutive_rejected = 0
+        self._last_raw[:] = wrench
+        if not self._initialised or dt_s > self.max_dt_s:
+            if self._initialised:
+                self.gap_count += 1
+            self._initialise(self._last_raw)
+            self._initialised = True
+        else:
+            self._step(self._last_raw, dt_s)
+        return self._estimate
+
+    def filter_block(self, samples: np.ndarray, dt_s: np.ndarray) -> np.ndarray:
+        """Filter ``samples`` (n, 6) with time steps ``dt_s`` (n,) [s]; returns (n, 6) estimates.
+
+        Same result as calling :meth:`update` on each row in turn (state carries over), but
+        runs of regular, valid samples go through the filter's vectorised form when it has one.
+        """
+        samples = np.asarray(samples, dtype=float)
+        dt_s = np.asarray(dt_s, dtype=float)
+        out = np.empty_like(samples)
+        n = len(samples)
+        fast = np.zeros(n, dtype=bool)
+        if self._has_block_form() and self._spike is None:
+            regular = np.abs(dt_s - self.dt_s) <= 1e-3 * self.dt_s
+            valid = np.all(np.abs(samples) <= self._valid_range, axis=1)
+            fast = regular & valid
+        i = 0
+        while i < n:
+            if fast[i] and self._initialised:
+                stops = np.flatnonzero(~fast[i:])
+                j = n if len(stops) == 0 else i + int(stops[0])
+                out[i:j] = self._run_regular(samples[i:j])
+                self._last_raw[:] = samples[j - 1]
+                self._estimate[:] = out[j - 1]
+                self.consecutive_rejected = 0
+                i = j
+            else:
+                out[i] = self.update(samples[i], float(dt_s[i]))
+                i += 1
+        return out
+
+    # -- for subclasses -----------------------------------------------------------------------
+    def _has_block_form(self) -> bool:
+        return type(self)._run_regular is not WrenchFilter._run_regular
+
+    def _initialise(self, wrench: np.ndarray) -> None:
+        self._estimate[:] = wrench
+
+    def _step(self, wrench: np.ndarray, dt_s: float) -> None:
+        raise TypeError(f"{type(self).__name__} must implement _step")  # pragma: no cover
+
+    def _run_regular(self, samples: np.ndarray) -> np.ndarray:
+        """Filter (n, 6) valid samples at exactly ``self.dt_s``, carrying the state."""
+        raise TypeError(f"{type(self).__name__} has no block form")  # pragma: no cover
+
+    def _check(self, wrench: np.ndarray, dt_s: float) -> str | None:
+        """Why this sample must be rejected, or None to accept it (allocation-free)."""
+        if not dt_s > 0.0:  # also catches a NaN time step
+            return f"time step {dt_s} s is not positive"
+        work, ok = self._work, self._ok
+        np.abs(wrench, out=work)
+        # NaN compares False, inf exceeds the range: one comparison rejects both
+        np.less_equal(work, self._valid_range, out=ok)
+        if not ok.all():
+            if not np.isfinite(wrench).all():
+                return "NaN or inf sample"
+            return "sample beyond the valid range"
+        if self._spike is not None and self._initialised:
+            np.subtract(wrench, self._last_raw, out=work)
+            np.abs(work, out=work)
+            np.less_equal(work, self._spike, out=ok)
+            if not ok.all() and self._spike_run < self._spike_max:
+                self._spike_run += 1
+                return "spike: jump beyond spike_threshold"
+            # within the threshold, or a jump that persisted: a real change of the wrench
+            self._spike_run = 0
+        return None

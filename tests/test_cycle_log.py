@@ -1,0 +1,110 @@
+"""The cycle log: ur_rtde column names, complete rows, flushed incrementally, fast."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from qpctrl.cycle_log import LOG_COLUMNS, CycleLog, log_columns
+
+
+def _write(log: CycleLog, k: int, true: bool = True) -> None:
+    v = np.arange(6, dtype=float) + k
+    log.write(0.002 * k, v, v * 0.1, v * 0.01, v * -1.0, v * 0.2, v, v * 1.5, v * 3.0,
+              v * 4.0 if true else None, k % 3, 123.456)
+
+
+def test_columns_use_ur_rtde_names_then_qpctrl_names() -> None:
+    assert LOG_COLUMNS[:25] == (
+        "timestamp",
+        *[f"actual_q_{i}" for i in range(6)],
+        *[f"actual_qd_{i}" for i in range(6)],
+        *[f"actual_TCP_pose_{i}" for i in range(6)],
+        *[f"actual_TCP_force_{i}" for i in range(6)],
+    )
+    assert LOG_COLUMNS[-2:] == ("qp_status", "cycle_us")
+    for name in ("command_qd", "reference_pose", "target_pose", "filtered_force", "true_force"):
+        assert f"{name}_0" in LOG_COLUMNS and f"{name}_5" in LOG_COLUMNS
+    assert not any(c.startswith("true_force") for c in log_columns(False))
+
+
+@pytest.mark.parametrize("with_true", [True, False])
+def test_rows_round_trip(tmp_path: Path, with_true: bool) -> None:
+    path = tmp_path / "sub" / "log.csv"
+    with CycleLog(path, with_true_wrench=with_true, flush_every=7) as log:
+        for k in range(30):
+            _write(log, k, with_true)
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    assert tuple(header) == log_columns(with_true)
+    assert len(body) == 30
+    data = np.array(body, dtype=float)
+    col = {name: i for i, name in enumerate(header)}
+    np.testing.assert_allclose(data[:, col["timestamp"]], 0.002 * np.arange(30))
+    np.testing.assert_allclose(data[5, col["actual_q_3"]], 8.0)
+    np.testing.assert_allclose(data[5, col["actual_TCP_force_2"]], -7.0)
+    np.testing.assert_allclose(data[5, col["filtered_force_1"]], 18.0)
+    np.testing.assert_array_equal(data[:, col["qp_status"]], np.arange(30) % 3)
+    np.testing.assert_allclose(data[:, col["cycle_us"]], 123.5)
+    if with_true:
+        np.testing.assert_allclose(data[5, col["true_force_5"]], 40.0)
+
+
+def test_rows_reach_the_file_every_flush_every_rows(tmp_path: Path) -> None:
+    path = tmp_path / "log.csv"
+    log = CycleLog(path, flush_every=10)
+    for k in range(25):
+        _write(log, k)
+    lines = path.read_text().splitlines()
+    assert len(lines) == 1 + 20  # header + two chunks; the last 5 are pending
+    log.close()
+    log.close()  # twice is fine
+    assert len(path.read_text().splitlines()) == 26
+
+
+def test_a_killed_writer_leaves_only_complete_rows(tmp_path: Path) -> None:
+    """SIGKILL mid-run: every row on disk is complete (rows land in whole chunks)."""
+    path = tmp_path / "killed.csv"
+    script = (
+        "import numpy as np, sys\n"
+        "from qpctrl.cycle_log import CycleLog\n"
+        f"log = CycleLog({str(path)!r}, flush_every=3)\n"
+        "v = np.full(6, 1.0 / 3.0)\n"
+        "k = 0\n"
+        "while True:\n"
+        "    log.write(k * 0.002, v, v, v, v, v, v, v, v, v, 0, 1.0); k += 1\n"
+        "    if k == 300: print('ready', flush=True)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE)
+    try:
+        assert proc.stdout is not None
+        assert proc.stdout.readline().strip() == b"ready"
+        time.sleep(0.05)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    text = path.read_text()
+    assert text.endswith("\n")
+    rows = text.splitlines()[1:]
+    assert len(rows) >= 297
+    assert all(len(r.split(",")) == len(LOG_COLUMNS) for r in rows)
+    np.loadtxt(path, delimiter=",", skiprows=1)
+
+
+def test_row_formatting_is_fast(tmp_path: Path) -> None:
+    with CycleLog(tmp_path / "fast.csv", flush_every=25) as log:
+        n = 5000
+        t0 = time.perf_counter()
+        for k in range(n):
+            _write(log, k)
+        per_row_us = (time.perf_counter() - t0) / n * 1e6
+    assert per_row_us < 200.0  # ~20 us on a quiet machine; loose for a loaded CI runner

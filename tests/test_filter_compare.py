@@ -1,0 +1,166 @@
+"""``qpctrl filters compare`` on generated logs with known numbers, and on the real recordings."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from qpctrl.cli.main import main
+from qpctrl.filter_compare import compare_filters, parse_filter_spec
+
+REAL_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "real-ur-ft"
+FORCE = [f"actual_TCP_force_{i}" for i in range(6)]
+TRUE = [f"true_force_{i}" for i in range(6)]
+SIGMA = np.array([0.2, 0.2, 0.2, 0.005, 0.005, 0.005])
+DT = 0.002
+
+
+def generated_log(path: Path, with_truth: bool = False) -> tuple[Path, int]:
+    """60 s at 500 Hz: fx steps 0 -> 10 N -> 0 three times, fy a 0.5 Hz sine of 5 N, noise at
+    the UR's level, three repeated rows, a 1 s gap at t = 41 s. Returns path, steps on fx."""
+    t = np.arange(30_000) * DT
+    t = np.concatenate([t[t < 41.0], t[t >= 41.0] + 1.0])
+    truth = np.zeros((len(t), 6))
+    for start in (5.0, 25.0, 45.0):
+        truth[(t >= start) & (t < start + 8.0), 0] = 10.0
+    truth[:, 1] = 5.0 * np.sin(2 * np.pi * 0.5 * t)
+    measured = truth + np.random.default_rng(0).normal(size=truth.shape) * SIGMA
+    rows = np.column_stack([t, measured] + ([truth] if with_truth else []))
+    rows = np.insert(rows, [100, 5000, 20000], rows[[99, 4999, 19999]], axis=0)  # repeats
+    header = ["timestamp", *FORCE, *(TRUE if with_truth else [])]
+    lines = [",".join(header)] + [",".join(f"{v:.10g}" for v in row) for row in rows]
+    path.write_text("\n".join(lines) + "\n")
+    return path, 6
+
+
+@pytest.fixture(scope="module")
+def ur_rtde_csv(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
+    return generated_log(tmp_path_factory.mktemp("logs") / "ur_rtde.csv")
+
+
+def test_compare_returns_the_expected_numbers(ur_rtde_csv: tuple[Path, int]) -> None:
+    path, n_steps = ur_rtde_csv
+    result = compare_filters(path, filters=["none", "ema", "kalman_steady"], axes=[0, 2, 3, 1])
+    assert result.dropped_rows == 3 and result.rows == 30_000
+    assert len(result.gaps) == 1 and result.gaps[0].duration_s == pytest.approx(1.002, abs=1e-6)
+    assert result.dt_median_s == pytest.approx(DT)
+    np.testing.assert_allclose(result.raw_noise_std[:3], SIGMA[[0, 2, 3]], rtol=0.1)
+    assert result.steps == [n_steps, 0, 0, 0] and result.still_s[3] == 0.0
+    none, ema, kalman = result.filters
+    assert none.noise_ratio == pytest.approx(1.0, abs=1e-9)
+    # the EMA (beta 0.7 on the estimate): noise ratio sqrt((1 - b) / (1 + b)) = 0.42; on the
+    # sine its lag is the low-frequency delay b / (1 - b) samples = 4.7 ms; on steps the
+    # correlation peaks at the impulse response's median (1-2 samples); 10-90 % rise in 6
+    assert ema.noise_ratio == pytest.approx(np.sqrt(0.3 / 1.7), rel=0.1)
+    assert ema.lag_s[3] == pytest.approx(0.7 / 0.3 * DT, abs=0.3e-3)
+    assert DT <= ema.lag_s[0] <= 2.5 * DT
+    assert abs(none.lag_s[3]) < 0.1e-3
+    assert ema.rise_time_s[0] == pytest.approx(6 * DT, abs=3 * DT)
+    assert ema.overshoot_pct[0] < 5.0
+    assert none.rise_time_s[0] <= 2 * DT
+    assert 0.0 < kalman.overshoot_pct[0] < 30.0  # the constant-rate model overshoots a step
+    assert kalman.noise_ratio < ema.noise_ratio
+    assert ema.rms_error_vs_truth is None and ema.rejected == 0
+
+
+def test_compare_scores_against_truth_on_a_simulator_style_log(tmp_path: Path) -> None:
+    path, _ = generated_log(tmp_path / "cycle.csv", with_truth=True)
+    result = compare_filters(path, filters=["none", "ema"], axes=[0])
+    none, ema = result.filters
+    assert none.rms_error_vs_truth is not None and ema.rms_error_vs_truth is not None
+    assert none.rms_error_vs_truth[0] == pytest.approx(0.2, rel=0.05)
+    assert ema.rms_error_vs_truth[0] < none.rms_error_vs_truth[0]
+
+
+def test_cli_json_and_plot(ur_rtde_csv: tuple[Path, int], tmp_path: Path,
+                           capsys: pytest.CaptureFixture[str]) -> None:
+    plot = tmp_path / "compare.png"
+    code = main(["filters", "compare", str(ur_rtde_csv[0]), "--filters", "ema",
+                 "kalman_steady:bandwidth_hz=5", "--axis", "fx", "--json", "--plot", str(plot)])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [f["spec"] for f in data["filters"]] == ["ema", "kalman_steady:bandwidth_hz=5"]
+    assert data["axes"] == ["fx"] and len(data["gaps"]) == 1
+    assert plot.stat().st_size > 20_000
+
+
+def test_missing_column_exits_non_zero_naming_it_without_traceback(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text("timestamp," + ",".join(FORCE[:5]) + "\n0,1,2,3,4,5\n")
+    process = subprocess.run(
+        [sys.executable, "-m", "qpctrl.cli.main", "filters", "compare", str(bad)],
+        capture_output=True, text=True, check=False,
+    )
+    assert process.returncode != 0
+    assert "actual_TCP_force_5" in process.stderr
+    assert "Traceback" not in process.stderr
+    assert len(process.stderr.strip().splitlines()) == 1
+
+
+def test_filter_spec_parsing() -> None:
+    assert parse_filter_spec("kalman_steady:bandwidth_hz=5,model=random_walk") == (
+        "kalman_steady", {"bandwidth_hz": 5, "model": "random_walk"})
+    assert parse_filter_spec("ema:beta=0.9") == ("ema", {"beta": 0.9})
+
+
+@pytest.mark.skipif(not REAL_DATA.is_dir(), reason="shared real UR recordings not beside repo")
+def test_real_recordings_compare_cleanly() -> None:
+    gaps = {}
+    for path in sorted(REAL_DATA.glob("*.csv")):
+        result = compare_filters(path)
+        gaps[path.name] = result.gaps
+        assert result.rows > 300
+        for score in result.filters:
+            assert np.all(np.isfinite(score.noise_rms)), (path.name, score.spec)
+            assert np.all(np.isfinite(score.lag_s)), (path.name, score.spec)
+            assert 0.0 < score.noise_ratio <= (1.0 if score.spec == "none" else 0.95)
+        assert all(np.isfinite(s) and s > 0 for s in result.raw_noise_std)
+    # the 68 s pause in that recording
+    assert any(gap.duration_s > 60.0 for gap in gaps["record_2023_06_30_15_52_55.csv"])
+
+
+@pytest.mark.slow
+def test_one_hour_at_500_hz_compares_in_under_a_minute_with_bounded_memory(
+    tmp_path: Path,
+) -> None:
+    log = tmp_path / "hour.csv"
+    repo = Path(__file__).resolve().parents[1]
+    subprocess.run([sys.executable, str(repo / "benchmarks" / "make_long_log.py"), str(log),
+                    "--hours", "1"], check=True)
+    script = (
+        "import resource, sys, time\n"
+        "from qpctrl.filter_compare import compare_filters\n"
+        "start = time.process_time()\n"
+        f"result = compare_filters({str(log)!r})\n"
+        "print(time.process_time() - start, result.rows,\n"
+        "      resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True).stdout.split()
+    seconds, rows, peak_mib = float(out[0]), int(out[1]), float(out[2])
+    assert rows == 1_800_000
+    assert seconds < 60.0  # CPU time: a loaded CI machine stretches the wall clock
+    assert peak_mib < 640.0  # measured ~365 MiB; holding the whole log and outputs needs more
+
+
+def test_example_compares_filters_on_a_simulator_log(tmp_path: Path) -> None:
+    """examples/compare_filters.py: the simulated UR5e records a log with the true wrench."""
+    repo = Path(__file__).resolve().parents[1]
+    log = tmp_path / "sim.csv"
+    process = subprocess.run(
+        [sys.executable, str(repo / "examples" / "compare_filters.py"), "--duration", "8",
+         "--log", str(log), "--json"],
+        capture_output=True, text=True, check=True,
+    )
+    data = json.loads(process.stdout)
+    assert data["rows"] == 4000
+    scores = {f["spec"]: f for f in data["filters"]}
+    raw_error = scores["none"]["rms_error_vs_truth"][0]
+    assert raw_error == pytest.approx(0.2, rel=0.3)  # the simulator's 0.2 N sensor noise
+    for spec in ("ema", "kalman_steady"):
+        assert scores[spec]["rms_error_vs_truth"][0] < raw_error

@@ -1,0 +1,316 @@
+"""The unmodified ur_rtde 1.6.5 client against ``qpctrl sim-server`` over 127.0.0.1.
+
+The server runs as a subprocess (the ur_rtde constructors hold the GIL while they wait for the
+robot, so it cannot share the test's process). One server per test class: they bind the fixed
+ports 30004/29999/30003 and are stopped (ports freed) before the next class starts.
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from qpctrl.rtde_server import SimServerProcess
+
+rtde_control = pytest.importorskip("rtde_control")
+rtde_receive = pytest.importorskip("rtde_receive")
+
+HOST = "127.0.0.1"
+SERVER_CMD = [sys.executable, "-m", "qpctrl.cli.main", "sim-server"]
+HOME_Q_RAD = np.array([0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
+SEED = 3  # an initial sensor bias of ~3 N, so that zeroing it is visible
+
+
+def wait_until(predicate, timeout_s: float) -> bool:  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.002)
+    return bool(predicate())
+
+
+def record(receive: object, seconds: float, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Sample getters once per new controller timestamp for ``seconds`` of controller time."""
+    samples: dict[str, list[object]] = {name: [] for name in ("timestamp", *names)}
+    t_end = receive.getTimestamp() + seconds  # type: ignore[attr-defined]
+    last = -1.0
+    while True:
+        t = receive.getTimestamp()  # type: ignore[attr-defined]
+        if t > last:
+            last = t
+            samples["timestamp"].append(t)
+            for name in names:
+                samples[name].append(getattr(receive, name)())
+            if t >= t_end:
+                break
+        time.sleep(0.0003)
+    return {name: np.array(values) for name, values in samples.items()}
+
+
+@pytest.fixture(scope="class")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[SimServerProcess]:
+    log_path = tmp_path_factory.mktemp("sim_server") / "server.log"
+    proc = SimServerProcess(["--seed", str(SEED)], log_path).start()
+    yield proc
+    assert proc.stop() == 0, proc.log()
+
+
+@pytest.fixture(scope="class")
+def receive(server: SimServerProcess) -> Iterator[object]:
+    interface = rtde_receive.RTDEReceiveInterface(HOST)
+    yield interface
+    interface.disconnect()
+
+
+@pytest.fixture(scope="class")
+def control(server: SimServerProcess) -> Iterator[object]:
+    interface = rtde_control.RTDEControlInterface(HOST)
+    yield interface
+    interface.disconnect()
+
+
+def ensure_running(control: object) -> None:
+    """Re-upload the control script after a test stopped it."""
+    if not control.isProgramRunning():  # type: ignore[attr-defined]
+        control.reuploadScript()  # type: ignore[attr-defined]
+        assert wait_until(control.isProgramRunning, 5.0)  # type: ignore[attr-defined]
+
+
+class TestUnmodifiedClient:
+    def test_receive_interface_reads_the_arm(self, receive: object, control: object) -> None:
+        r = receive
+        np.testing.assert_allclose(r.getActualQ(), HOME_Q_RAD, atol=1e-4)  # type: ignore[attr-defined]
+        np.testing.assert_allclose(r.getActualQd(), 0.0, atol=1e-4)  # type: ignore[attr-defined]
+        # HOME_Q's TCP (flange): (-0.492, -0.133, 0.488) m, tool z pointing down
+        pose = np.array(r.getActualTCPPose())  # type: ignore[attr-defined]
+        np.testing.assert_allclose(pose[:3], [-0.4919, -0.1333, 0.4879], atol=1e-3)
+        force = np.array(r.getActualTCPForce())  # type: ignore[attr-defined]
+        assert force.shape == (6,) and np.all(np.isfinite(force)) and np.linalg.norm(force) < 10
+        assert r.getRobotMode() == 7 and r.getSafetyMode() == 1  # type: ignore[attr-defined]
+        assert r.getRuntimeState() == 2  # type: ignore[attr-defined]  # the control script runs
+        assert control.isProgramRunning()  # type: ignore[attr-defined]
+
+    def test_stream_runs_at_500_hz_in_real_time(self, receive: object) -> None:
+        t0_wall, t0 = time.monotonic(), receive.getTimestamp()  # type: ignore[attr-defined]
+        data = record(receive, 1.0, ())
+        wall_s = time.monotonic() - t0_wall
+        steps = np.diff(data["timestamp"])
+        np.testing.assert_allclose(np.median(steps), 0.002, rtol=1e-6)
+        assert len(data["timestamp"]) > 0.8 * 500  # the client sees most packages
+        assert data["timestamp"][-1] - t0 == pytest.approx(wall_s, abs=0.1)
+
+    def test_speedj_ramp_matches_velocity_and_acceleration(
+        self, receive: object, control: object
+    ) -> None:
+        ensure_running(control)
+        c, r = control, receive
+        qd_cmd, accel = 0.3, 1.5
+        log_qd, log_t = [], []
+        for _ in range(400):  # 0.8 s at 500 Hz, paced by the client as on the arm
+            t_cycle = c.initPeriod()  # type: ignore[attr-defined]
+            assert c.speedJ([qd_cmd, 0, 0, 0, 0, -qd_cmd / 2], accel, 0.002)  # type: ignore[attr-defined]
+            log_t.append(r.getTimestamp())  # type: ignore[attr-defined]
+            log_qd.append(r.getActualQd())  # type: ignore[attr-defined]
+            c.waitPeriod(t_cycle)  # type: ignore[attr-defined]
+        t, qd = np.array(log_t), np.array(log_qd)
+        ramp = (qd[:, 0] > 0.05) & (qd[:, 0] < 0.25)
+        slope = np.polyfit(t[ramp], qd[ramp, 0], 1)[0]
+        assert slope == pytest.approx(accel, rel=0.05)
+        np.testing.assert_allclose(qd[-1], [qd_cmd, 0, 0, 0, 0, -qd_cmd / 2], atol=2e-3)
+        # the ramp takes qd_cmd / accel = 0.2 s: never steeper than the commanded acceleration
+        ramp_s = t[np.argmax(qd[:, 0] > qd_cmd - 1e-3)] - t[np.argmax(qd[:, 0] > 1e-3)]
+        assert ramp_s == pytest.approx(qd_cmd / accel, abs=0.01)
+        t_stop = time.monotonic()
+        assert c.speedStop(3.0)  # type: ignore[attr-defined]  # returns once at rest
+        assert time.monotonic() - t_stop >= 0.08  # 0.3 rad/s at 3 rad/s^2 takes 0.1 s
+        np.testing.assert_allclose(r.getActualQd(), 0.0, atol=2e-3)  # type: ignore[attr-defined]
+
+    def test_movej_goes_home(self, receive: object, control: object) -> None:
+        ensure_running(control)
+        assert control.moveJ(HOME_Q_RAD.tolist(), 1.0, 2.0)  # type: ignore[attr-defined]
+        np.testing.assert_allclose(receive.getActualQ(), HOME_Q_RAD, atol=2e-3)  # type: ignore[attr-defined]
+
+    def test_watchdog_stops_the_arm_when_kicks_stop(self, receive: object, control: object) -> None:
+        ensure_running(control)
+        c, r = control, receive
+        assert c.setWatchdog(20.0)  # type: ignore[attr-defined]  # 50 ms
+        for _ in range(150):
+            t_cycle = c.initPeriod()  # type: ignore[attr-defined]
+            c.speedJ([0, 0, 0, 0, 0, 0.4], 4.0, 0.002)  # type: ignore[attr-defined]
+            c.waitPeriod(t_cycle)  # type: ignore[attr-defined]
+        for _ in range(25):  # kicks alone keep the program alive
+            c.kickWatchdog()  # type: ignore[attr-defined]
+            time.sleep(0.01)
+        assert c.isProgramRunning() and r.getActualQd()[5] > 0.39  # type: ignore[attr-defined]
+        assert wait_until(lambda: not c.isProgramRunning(), 0.5)  # type: ignore[attr-defined]
+        assert wait_until(lambda: abs(r.getActualQd()[5]) < 1e-3, 0.5)  # type: ignore[attr-defined]
+        assert not c.speedJ([0, 0, 0, 0, 0, 0.4], 4.0, 0.002)  # type: ignore[attr-defined]
+        ensure_running(control)
+        assert control.moveJ(HOME_Q_RAD.tolist(), 1.0, 2.0)  # type: ignore[attr-defined]
+
+    def test_zero_ft_sensor_zeroes_the_reported_wrench(
+        self, receive: object, control: object
+    ) -> None:
+        ensure_running(control)
+        before = record(receive, 0.4, ("getActualTCPForce",))["getActualTCPForce"]
+        assert np.linalg.norm(before.mean(axis=0)[:3]) > 1.0  # the seed's sensor bias
+        assert control.zeroFtSensor()  # type: ignore[attr-defined]
+        time.sleep(0.01)
+        after = record(receive, 0.4, ("getActualTCPForce",))["getActualTCPForce"]
+        np.testing.assert_allclose(after.mean(axis=0)[:3], 0.0, atol=0.1)  # noise 0.2 N
+        np.testing.assert_allclose(after.mean(axis=0)[3:], 0.0, atol=0.005)
+
+    def test_unsupported_command_fails_and_is_logged(
+        self, server: SimServerProcess, receive: object, control: object
+    ) -> None:
+        ensure_running(control)
+        pose = receive.getActualTCPPose()  # type: ignore[attr-defined]
+        assert not control.moveL(pose, 0.1, 0.5)  # type: ignore[attr-defined]
+        with pytest.raises(RuntimeError):  # getters raise when the script cannot answer
+            control.getForwardKinematics()  # type: ignore[attr-defined]
+        assert wait_until(lambda: "command 3 (moveL) is not emulated" in server.log(), 2.0)
+        ensure_running(control)
+
+    def test_file_recording_reads_in_filters_compare(self, receive: object, tmp_path: Path) -> None:
+        csv_path = tmp_path / "recording.csv"
+        assert receive.startFileRecording(str(csv_path))  # type: ignore[attr-defined]
+        time.sleep(1.0)
+        receive.stopFileRecording()  # type: ignore[attr-defined]
+        header = csv_path.read_text().splitlines()[0].split(",")
+        assert header[0] == "timestamp" and "actual_TCP_force_5" in header
+        out = subprocess.run(
+            [sys.executable, "-m", "qpctrl.cli.main", "filters", "compare", str(csv_path),
+             "--json"], capture_output=True, text=True, timeout=120,
+        )
+        assert out.returncode == 0, out.stderr
+        report = json.loads(out.stdout)
+        # ~500 rows recorded by the client's own 2 ms timer; repeated timestamps are dropped
+        assert report["rows"] > 250
+        assert 0.002 - 1e-9 <= report["dt_median_s"] <= 0.004 + 1e-9
+
+
+class TestServing:
+    def test_several_clients_and_a_second_commander_is_refused(
+        self, server: SimServerProcess, control: object
+    ) -> None:
+        first = rtde_receive.RTDEReceiveInterface(HOST)
+        second = rtde_receive.RTDEReceiveInterface(HOST)
+        t = first.getTimestamp()
+        assert wait_until(lambda: second.getTimestamp() > t + 0.05, 1.0)
+        with pytest.raises(RuntimeError, match="already in use"):
+            rtde_control.RTDEControlInterface(HOST)  # the registers belong to `control`
+        first.disconnect()
+        second.disconnect()
+        assert control.isProgramRunning()  # type: ignore[attr-defined]
+        assert control.zeroFtSensor()  # type: ignore[attr-defined]
+
+    @pytest.mark.parametrize(
+        ("port", "garbage"),
+        [(30004, b"\x00\x01V"), (30004, b"GET / HTTP/1.1\r\n\r\n"), (29999, b"\xff\xfe\x00\n"),
+         (30003, b"\x00\x00\x00\x00")],
+    )
+    def test_garbage_client_is_dropped_and_serving_goes_on(
+        self, server: SimServerProcess, receive: object, port: int, garbage: bytes
+    ) -> None:
+        with socket.create_connection((HOST, port), timeout=2.0) as sock:
+            sock.sendall(garbage)
+            sock.settimeout(2.0)
+            data = b"x"
+            while data:  # the server closes the connection (the dashboard greets first)
+                data = sock.recv(4096)
+        assert "dropped" in server.log()
+        t = receive.getTimestamp()  # type: ignore[attr-defined]
+        assert wait_until(lambda: receive.getTimestamp() > t + 0.02, 1.0)  # type: ignore[attr-defined]
+
+    def test_client_vanishing_mid_setup_is_dropped(
+        self, server: SimServerProcess, receive: object
+    ) -> None:
+        sock = socket.create_connection((HOST, 30004), timeout=2.0)
+        sock.sendall(b"\x00\x05V\x00\x02" + b"\x00\x1bO")  # version, then half a setup
+        sock.recv(16)
+        sock.close()
+        t = receive.getTimestamp()  # type: ignore[attr-defined]
+        assert wait_until(lambda: receive.getTimestamp() > t + 0.02, 1.0)  # type: ignore[attr-defined]
+        assert wait_until(lambda: server.log().count("disconnected") >= 1, 1.0)
+
+    def test_dashboard_answers(self, server: SimServerProcess) -> None:
+        with socket.create_connection((HOST, 29999), timeout=2.0) as sock:
+            lines = sock.makefile("rw", newline="\n")
+            assert "Dashboard Server" in lines.readline()
+            replies = {}
+            for command in ("PolyscopeVersion", "get serial number", "robotmode", "fly away"):
+                lines.write(command + "\n")
+                lines.flush()
+                replies[command] = lines.readline().rstrip("\n")
+        assert "5.15.0.0" in replies["PolyscopeVersion"]
+        assert replies["get serial number"].isdigit()
+        assert replies["robotmode"] == "Robotmode: RUNNING"
+        assert replies["fly away"].startswith("could not understand")
+
+    def test_stream_at_a_lower_frequency(self, server: SimServerProcess) -> None:
+        slow = rtde_receive.RTDEReceiveInterface(HOST, 125.0)
+        try:
+            steps = np.diff(record(slow, 0.5, ())["timestamp"])
+        finally:
+            slow.disconnect()
+        np.testing.assert_allclose(np.median(steps), 0.008, rtol=1e-6)
+
+    def test_new_commander_takes_over_a_running_script(
+        self, server: SimServerProcess, control: object
+    ) -> None:
+        control.disconnect()  # type: ignore[attr-defined]  # the script keeps running
+        successor = rtde_control.RTDEControlInterface(HOST)  # stopScript, dashboard stop, upload
+        try:
+            assert successor.isProgramRunning()
+            assert successor.zeroFtSensor()
+        finally:
+            successor.disconnect()
+        log = server.log()
+        assert "control script stopped: stopScript" in log
+        assert log.count("control script started") == 2
+
+    def test_port_in_use_is_a_clear_error(self, server: SimServerProcess, tmp_path: Path) -> None:
+        out = subprocess.run([*SERVER_CMD, "--duration", "1"], capture_output=True, text=True,
+                             timeout=120)
+        assert out.returncode == 2
+        error_lines = [line for line in out.stderr.splitlines() if "error" in line]
+        assert len(error_lines) == 1 and "already in use" in error_lines[0]
+        assert "Traceback" not in out.stderr
+
+
+PUSH_START_S, PUSH_S, PUSH_FZ_N = 3.0, 0.6, -25.0
+
+
+@pytest.fixture(scope="class")
+def push_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[SimServerProcess]:
+    log_path = tmp_path_factory.mktemp("sim_server_push") / "server.log"
+    push = f"{PUSH_START_S},{PUSH_S},0,0,{PUSH_FZ_N}"
+    proc = SimServerProcess(["--seed", "0", "--push", push], log_path).start()
+    yield proc
+    assert proc.stop() == 0, proc.log()
+
+
+class TestScriptedPush:
+    def test_push_shows_in_get_actual_tcp_force(self, push_server: SimServerProcess) -> None:
+        r = rtde_receive.RTDEReceiveInterface(HOST)
+        try:
+            assert r.getTimestamp() < PUSH_START_S - 0.3, "server too slow to start"
+            assert wait_until(lambda: r.getTimestamp() >= PUSH_START_S - 0.2, 5.0)
+            data = record(r, PUSH_S + 0.4, ("getActualTCPForce",))
+        finally:
+            r.disconnect()
+        t, force = data["timestamp"], data["getActualTCPForce"]
+        peak = np.argmin(force[:, 2])
+        assert force[peak, 2] == pytest.approx(PUSH_FZ_N, abs=2.0)  # + bias and noise
+        assert t[peak] == pytest.approx(PUSH_START_S + PUSH_S / 2, abs=0.05)
+        quiet = (t < PUSH_START_S) | (t > PUSH_START_S + PUSH_S)
+        assert np.max(np.abs(force[quiet, 2])) < 2.0

@@ -1,0 +1,317 @@
+"""The runner: one loop, every cycle logged, every way out stops the arm and keeps the log."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from qpctrl.cycle_log import LOG_COLUMNS, log_columns
+from qpctrl.exceptions import SafetyStopError
+from qpctrl.model import RobotModel
+from qpctrl.robots import Push, RobotState, SimConfig, SimulatedUR5e
+from qpctrl.runner import QP_STATUS_STOPPING, CycleCommand, run_loop
+from qpctrl.safety import SafetyLimits
+from qpctrl.spatial import pose_vector_from_se3
+
+DT = 0.002
+LIMITS = SafetyLimits(qd_max_rad_s=1.0, a_max_rad_s2=8.0)
+
+
+class JointSineController:
+    """A plain joint-space law: track q0 + A sin(w t) with P feedback and feed-forward.
+
+    ``trouble`` maps a cycle index to what goes wrong then: an exception instance to raise,
+    ``"nan"`` for a NaN command, ``"fault"`` for a reported fault, ``"wild"`` for a 50 rad/s
+    command, or a callable run before the cycle.
+    """
+
+    def __init__(self, bias_samples: int = 20, trouble: dict[int, Any] | None = None) -> None:
+        self.bias_samples = bias_samples
+        self.trouble = trouble or {}
+        self.model = RobotModel()
+        self.amplitude = np.array([0.2, 0.15, -0.15, 0.2, 0.2, 0.3])
+        self.omega = 2 * np.pi * 0.4
+        self.q0 = np.zeros(6)
+        self.t0 = 0.0
+        self.cycle = 0
+        self.samples: np.ndarray | None = None
+        self.start_state: RobotState | None = None
+
+    def start(self, state: RobotState, still_wrench_samples_tcp_base: np.ndarray) -> None:
+        self.q0 = state.q_rad.copy()
+        self.t0 = state.timestamp_s
+        self.samples = still_wrench_samples_tcp_base.copy()
+        self.start_state = state
+
+    def update(self, state: RobotState) -> CycleCommand:
+        trouble = self.trouble.get(self.cycle)
+        self.cycle += 1
+        if isinstance(trouble, BaseException):
+            raise trouble
+        if callable(trouble):
+            trouble()
+        t = state.timestamp_s - self.t0 + 2 * DT  # sample ahead by the latency
+        ramp = min(1.0, t / 0.5)  # soft start
+        q_ref = self.q0 + ramp * self.amplitude * np.sin(self.omega * t)
+        qd_ref = ramp * self.amplitude * self.omega * np.cos(self.omega * t)
+        qd = qd_ref + 20.0 * (q_ref - state.q_rad)
+        if trouble == "nan":
+            qd[2] = np.nan
+        if trouble == "wild":
+            qd[:] = 50.0
+        pose = pose_vector_from_se3(self.model.frame_placement(q_ref, "tool0"))
+        return CycleCommand(qd_rad_s=qd, acceleration_rad_s2=8.0, reference_pose_base=pose,
+                            target_pose_base=pose, filtered_wrench_tcp_base=state.wrench_tcp_base,
+                            qp_status=0, fault="sensor gone" if trouble == "fault" else None)
+
+
+class Wrapped:
+    """A robot around the simulator that misbehaves on cue and records stop calls."""
+
+    def __init__(self, sim: SimulatedUR5e, real_time: bool = False,
+                 on_read: dict[int, str] | None = None) -> None:
+        self.sim = sim
+        self.dt_s = sim.dt_s
+        self.real_time = real_time
+        self.on_read = on_read or {}
+        self.reads = 0
+        self.stops: list[float] = []
+        self.closed = 0
+        self.frozen: RobotState | None = None
+
+    def read_state(self) -> RobotState:
+        self.reads += 1
+        what = self.on_read.get(self.reads)
+        if what == "crash":
+            raise RuntimeError("bug in a robot driver")
+        if what == "lost":
+            raise SafetyStopError("the arm is in a protective stop")
+        state = self.sim.read_state()
+        if what == "nan":
+            state.q_rad[1] = np.nan
+        if what == "freeze" or self.frozen is not None:
+            self.frozen = self.frozen or state
+            state.timestamp_s = self.frozen.timestamp_s
+        return state
+
+    def command_velocity(self, qd_rad_s: np.ndarray, acceleration_rad_s2: float) -> None:
+        self.sim.command_velocity(qd_rad_s, acceleration_rad_s2)
+
+    def stop(self, deceleration_rad_s2: float) -> None:
+        self.stops.append(deceleration_rad_s2)
+        self.sim.stop(deceleration_rad_s2)
+
+    def zero_ft_sensor(self) -> None:
+        self.sim.zero_ft_sensor()
+
+    def move_to(self, q_rad: np.ndarray, speed_rad_s: float, acceleration_rad_s2: float) -> None:
+        self.sim.move_to(q_rad, speed_rad_s, acceleration_rad_s2)
+
+    def start_cycle(self) -> None:
+        self.sim.start_cycle()
+
+    def end_cycle(self) -> None:
+        self.sim.end_cycle()
+
+    def close(self) -> None:
+        self.closed += 1
+        self.sim.close()
+
+    def __enter__(self) -> Wrapped:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _read_log(path: Path, columns: tuple[str, ...] = LOG_COLUMNS) -> dict[str, np.ndarray]:
+    lines = path.read_text().splitlines()
+    assert tuple(lines[0].split(",")) == columns
+    for line in lines[1:]:  # every row complete
+        assert len(line.split(",")) == len(columns)
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {c: data[:, i] for i, c in enumerate(columns)}
+
+
+def _cols(log: dict[str, np.ndarray], prefix: str) -> np.ndarray:
+    return np.stack([log[f"{prefix}_{i}"] for i in range(6)], axis=1)
+
+
+def _assert_commands_within_limits(log: dict[str, np.ndarray]) -> None:
+    qd = _cols(log, "command_qd")
+    assert np.all(np.abs(qd) <= 1.0 + 1e-6)
+    assert np.all(np.abs(np.diff(qd, axis=0)) <= 8.0 * DT + 1e-6)
+
+
+def _assert_stopped(sim: SimulatedUR5e) -> None:
+    for _ in range(200):  # whatever is still in the latency pipeline plays out
+        sim.advance()
+    assert np.max(np.abs(sim.read_state().qd_rad_s)) < 1e-6
+
+
+def test_a_full_run_logs_every_cycle_and_stops_the_arm(tmp_path: Path) -> None:
+    sim = SimulatedUR5e(SimConfig(seed=1))
+    ctrl = JointSineController(bias_samples=30)
+    result = run_loop(sim, ctrl, 2.0, tmp_path / "run.csv", LIMITS, progress=False)
+    assert result.completed and result.stop_reason is None
+    assert result.cycles == 1000 and result.duration_s == pytest.approx(2.0)
+    assert result.faults == 0
+    log = _read_log(tmp_path / "run.csv")
+    assert len(log["timestamp"]) == result.cycles + result.stop_cycles
+    assert np.all(log["qp_status"][: result.cycles] == 0)
+    assert np.all(log["qp_status"][result.cycles :] == QP_STATUS_STOPPING)
+    assert np.allclose(np.diff(log["timestamp"]), DT, atol=1.5e-6)
+    _assert_commands_within_limits(log)
+    assert np.all(log["cycle_us"] > 0)
+    # The bias samples were taken at rest, and there were as many as asked for.
+    assert ctrl.samples is not None and ctrl.samples.shape == (30, 6)
+    assert ctrl.start_state is not None
+    assert np.max(np.abs(ctrl.start_state.qd_rad_s)) == 0.0
+    # It tracked: the last controlled rows follow the reference.
+    q_err = _cols(log, "actual_q")[result.cycles - 1] - ctrl.q0
+    assert np.max(np.abs(q_err)) < 1.0
+    _assert_stopped(sim)
+
+
+def test_the_guard_clips_a_wild_controller(tmp_path: Path) -> None:
+    sim = SimulatedUR5e()
+    ctrl = JointSineController(trouble={k: "wild" for k in range(100, 400)})
+    result = run_loop(sim, ctrl, 1.0, tmp_path / "wild.csv", LIMITS, progress=False)
+    assert result.completed
+    assert result.guard_interventions >= 300
+    _assert_commands_within_limits(_read_log(tmp_path / "wild.csv"))
+    assert not sim.read_state().protective_stop
+
+
+@pytest.mark.parametrize(
+    ("trouble", "reason"),
+    [
+        (ValueError("QP exploded"), "controller fault: ValueError: QP exploded"),
+        ("nan", "controller fault: non-finite command"),
+        ("fault", "controller fault: sensor gone"),
+    ],
+)
+def test_a_controller_fault_mid_run_stops_the_arm_and_keeps_the_log(
+    tmp_path: Path, trouble: object, reason: str,
+) -> None:
+    sim = SimulatedUR5e()
+    ctrl = JointSineController(trouble={300: trouble})
+    result = run_loop(sim, ctrl, 2.0, tmp_path / "fault.csv", LIMITS, progress=False)
+    assert result.stop_reason == reason
+    assert result.faults == 1 and result.cycles == 300
+    log = _read_log(tmp_path / "fault.csv")
+    assert len(log["timestamp"]) == 300 + result.stop_cycles
+    _assert_commands_within_limits(log)
+    # At the end of the logged stop the arm is at rest.
+    assert np.max(np.abs(_cols(log, "actual_qd")[-1])) < 1e-3
+    _assert_stopped(sim)
+
+
+def test_ctrl_c_mid_run_stops_the_arm_and_keeps_the_log(tmp_path: Path) -> None:
+    sim = SimulatedUR5e()
+    ctrl = JointSineController(trouble={400: KeyboardInterrupt()})
+    result = run_loop(sim, ctrl, 2.0, tmp_path / "ctrlc.csv", LIMITS, progress=False)
+    assert result.interrupted and result.stop_reason == "interrupted (Ctrl-C)"
+    assert result.cycles == 400
+    log = _read_log(tmp_path / "ctrlc.csv")
+    assert len(log["timestamp"]) == 400 + result.stop_cycles
+    _assert_commands_within_limits(log)
+    _assert_stopped(sim)
+
+
+def test_ctrl_c_inside_the_robot_and_a_second_ctrl_c_while_stopping(tmp_path: Path) -> None:
+    sim = SimulatedUR5e()
+    robot = Wrapped(sim)
+    calls = {"n": 0}
+    original = sim.end_cycle
+
+    def end_cycle() -> None:
+        calls["n"] += 1
+        if calls["n"] in (300, 303):  # once in the loop, once during the stop
+            raise KeyboardInterrupt
+        original()
+
+    robot.end_cycle = end_cycle  # type: ignore[method-assign]
+    result = run_loop(robot, JointSineController(bias_samples=0), 2.0, tmp_path / "c.csv",
+                      LIMITS, progress=False)
+    assert result.interrupted and "while stopping: interrupted" in (result.stop_reason or "")
+    assert robot.stops and robot.closed == 1
+    _read_log(tmp_path / "c.csv")
+    _assert_stopped(sim)
+
+
+def test_an_unexpected_error_is_raised_after_the_arm_is_told_to_stop(tmp_path: Path) -> None:
+    sim = SimulatedUR5e()
+    robot = Wrapped(sim, on_read={250: "crash"})
+    with pytest.raises(RuntimeError, match="bug in a robot driver"):
+        run_loop(robot, JointSineController(bias_samples=0), 2.0, tmp_path / "crash.csv", LIMITS,
+                 progress=False)
+    assert robot.closed == 1  # the context manager's close: speedStop
+    log = _read_log(tmp_path / "crash.csv")
+    assert len(log["timestamp"]) >= 200  # everything up to the crash is on disk
+    _assert_stopped(sim)
+
+
+@pytest.mark.parametrize(
+    ("on_read", "reason"),
+    [
+        ("lost", "robot error: the arm is in a protective stop"),
+        ("nan", "non-finite state: q_rad"),
+        ("freeze", "stale state"),
+    ],
+)
+def test_bad_robot_state_stops_the_run(tmp_path: Path, on_read: str, reason: str) -> None:
+    sim = SimulatedUR5e()
+    robot = Wrapped(sim, on_read={200: on_read})
+    result = run_loop(robot, JointSineController(bias_samples=0), 2.0, tmp_path / "bad.csv",
+                      LIMITS, progress=False)
+    assert reason in (result.stop_reason or "")
+    assert robot.stops == [8.0] and robot.closed == 1
+    _read_log(tmp_path / "bad.csv")
+    _assert_stopped(sim)
+
+
+def test_a_protective_stop_ends_the_run(tmp_path: Path) -> None:
+    sim = SimulatedUR5e()
+    ctrl = JointSineController(trouble={150: sim.trigger_protective_stop})
+    result = run_loop(sim, ctrl, 2.0, tmp_path / "ps.csv", LIMITS, progress=False)
+    assert result.stop_reason == "protective stop"
+    assert result.cycles == 151
+
+
+def test_persistent_overruns_stop_a_real_time_robot_only(tmp_path: Path) -> None:
+    slow = {k: (lambda: time.sleep(0.0025)) for k in range(100, 130)}
+    sim_robot = Wrapped(SimulatedUR5e(), real_time=False)
+    result = run_loop(sim_robot, JointSineController(bias_samples=0, trouble=dict(slow)), 0.4,
+                      tmp_path / "sim.csv", LIMITS, progress=False, overrun_limit=10)
+    assert result.completed and result.overruns >= 30 and result.max_consecutive_overruns >= 30
+    arm = Wrapped(SimulatedUR5e(), real_time=True)
+    result = run_loop(arm, JointSineController(bias_samples=0, trouble=dict(slow)), 0.4,
+                      tmp_path / "arm.csv", LIMITS, progress=False, overrun_limit=10)
+    assert "deadline overrun: 10 cycles in a row" in (result.stop_reason or "")
+    assert result.cycles == 110
+    assert "true_force_0" not in _read_log(tmp_path / "arm.csv", log_columns(False))
+
+
+def test_same_seed_same_log(tmp_path: Path) -> None:
+    """Bit for bit, except cycle_us (wall-clock compute time)."""
+
+    def run(name: str, seed: int) -> list[list[str]]:
+        config = SimConfig(seed=seed, disturbances=[Push(0.3, 0.4, (15.0, -5.0, 10.0))])
+        run_loop(SimulatedUR5e(config), JointSineController(), 1.0, tmp_path / name, LIMITS,
+                 progress=False)
+        rows = [line.split(",") for line in (tmp_path / name).read_text().splitlines()]
+        return [row[:-1] for row in rows]
+
+    first, second = run("a.csv", 11), run("b.csv", 11)
+    assert first == second
+    assert run("c.csv", 12) != first
+
+
+def test_duration_must_be_positive(tmp_path: Path) -> None:
+    with pytest.raises(Exception, match="duration_s"):
+        run_loop(SimulatedUR5e(), JointSineController(), 0.0, tmp_path / "x.csv")

@@ -1,0 +1,251 @@
+"""URRobot, the ur_rtde adapter: what is testable without an arm, then against the emulator."""
+
+from __future__ import annotations
+
+import json
+import os
+import select
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from qpctrl.cycle_log import log_columns
+from qpctrl.exceptions import ConfigurationError, QpctrlError, RobotConnectionError
+from qpctrl.robots import URRobot
+from qpctrl.safety import SafetyLimits
+
+RTDE_PORT = 30004
+
+
+@pytest.fixture
+def refused_host() -> Iterator[str]:
+    """127.0.0.1 with port 30004 bound but not listening, so a connect is refused at once.
+
+    If something already serves 30004 there (an emulator of a parallel test), another loopback
+    address is used, on which nothing listens.
+    """
+    holder = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    try:
+        holder.bind(("127.0.0.1", RTDE_PORT))
+        host = "127.0.0.1"
+    except OSError:
+        host = "127.0.0.2"
+    try:
+        yield host
+    finally:
+        holder.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"host": ""}, "host"),
+        ({"host": "127.0.0.1", "frequency_hz": 0.0}, "frequency_hz"),
+        ({"host": "127.0.0.1", "frequency_hz": 1000.0}, "frequency_hz"),
+        ({"host": "127.0.0.1", "watchdog_hz": -1.0}, "watchdog_hz"),
+        ({"host": "127.0.0.1", "watchdog_hz": 600.0}, "watchdog_hz"),
+        ({"host": "127.0.0.1", "stop_deceleration_rad_s2": 50.0}, "stop_deceleration"),
+    ],
+)
+def test_arguments_are_checked_before_connecting(kwargs: dict, message: str) -> None:
+    with pytest.raises(ConfigurationError, match=message):
+        URRobot(**kwargs)
+
+
+def test_connection_refused_is_a_clear_error(refused_host: str) -> None:
+    with pytest.raises(RobotConnectionError, match=f"cannot connect to the UR at {refused_host}"):
+        URRobot(refused_host)
+
+
+def test_missing_ur_rtde_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "rtde_control", None)  # import now raises ImportError
+    with pytest.raises(RobotConnectionError, match=r"pip install 'qpctrl\[ur\]'") as info:
+        URRobot("127.0.0.1")
+    assert isinstance(info.value, QpctrlError)
+
+
+def test_urrobot_implements_the_robot_protocol() -> None:
+    assert {"read_state", "command_velocity", "stop", "zero_ft_sensor", "move_to",
+            "start_cycle", "end_cycle", "close", "__enter__", "__exit__"} <= set(dir(URRobot))
+    assert URRobot.real_time
+
+
+def test_commands_are_checked_before_sending() -> None:
+    robot = URRobot.__new__(URRobot)  # no connection: the checks come first
+    with pytest.raises(ConfigurationError, match="finite"):
+        robot.command_velocity(np.array([np.inf, 0, 0, 0, 0, 0]), 1.0)
+    with pytest.raises(ConfigurationError, match=r"3\.14"):
+        robot.command_velocity(np.full(6, 3.2), 1.0)
+    with pytest.raises(ConfigurationError, match="acceleration"):
+        robot.command_velocity(np.zeros(6), 41.0)
+    with pytest.raises(ConfigurationError, match="speed"):
+        robot.move_to(np.zeros(6), 0.0, 1.0)
+    with pytest.raises(ConfigurationError, match="deceleration"):
+        robot.stop(-1.0)
+
+
+# --- end to end against ``qpctrl sim-server`` (the RTDE emulator) -------------------------------
+
+SERVER = [sys.executable, "-m", "qpctrl.cli.main", "sim-server", "--quiet"]
+LIMITS = SafetyLimits(qd_max_rad_s=1.0, a_max_rad_s2=8.0)
+
+
+class Server:
+    """``qpctrl sim-server`` in its own process (ur_rtde's constructors hold the GIL)."""
+
+    def __init__(self, *args: str) -> None:
+        self.proc = subprocess.Popen([*SERVER, *args], stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+        assert self.proc.stdout is not None
+        ready, _, _ = select.select([self.proc.stdout], [], [], 60.0)
+        banner = self.proc.stdout.readline() if ready else ""
+        if "serving on" not in banner:
+            self.stop()
+            raise RuntimeError(f"sim-server did not start: {banner!r} {self.stderr}")
+        self.stderr = ""
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        assert self.proc.stderr is not None
+        self.stderr = self.proc.stderr.read()
+
+
+@pytest.fixture
+def server() -> Iterator[Server]:
+    srv = Server()
+    try:
+        yield srv
+    finally:
+        srv.stop()
+
+
+def _client(script: str) -> subprocess.Popen[str]:
+    """Run ``script`` in a fresh interpreter with the runner test's controller importable."""
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parent))
+    return subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+
+
+RUN_SCRIPT = """
+import json, sys
+import numpy as np
+from test_runner import JointSineController, LIMITS
+from qpctrl.robots import URRobot
+from qpctrl.runner import run_loop
+robot = URRobot("127.0.0.1")
+robot.move_to(np.array([0.1, -1.5, 1.5, -1.5, -1.5, 0.0]), 1.0, 2.0)
+trouble = {int(k): ValueError("boom") for k in sys.argv[3:]}
+ctrl = JointSineController(bias_samples=50, trouble=trouble)
+r = run_loop(robot, ctrl, float(sys.argv[1]), sys.argv[2], LIMITS, progress=False)
+print(json.dumps({"cycles": r.cycles, "stop_cycles": r.stop_cycles, "reason": r.stop_reason,
+                  "faults": r.faults}), flush=True)
+"""
+
+
+def _run_client(log: Path, duration_s: float, *trouble: int) -> dict[str, Any]:
+    proc = _client(RUN_SCRIPT.replace("sys.argv[1]", repr(str(duration_s)))
+                   .replace("sys.argv[2]", repr(str(log)))
+                   .replace("sys.argv[3:]", repr([str(t) for t in trouble])))
+    try:
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:  # hung: never leave a client driving the emulator
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+    result: dict[str, Any] = json.loads(out.strip().splitlines()[-1])
+    return result
+
+
+def _log(path: Path) -> dict[str, np.ndarray]:
+    lines = path.read_text().splitlines()
+    assert tuple(lines[0].split(",")) == log_columns(False)  # no true_force on the arm
+    assert all(len(line.split(",")) == len(lines[0].split(",")) for line in lines[1:])
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {c: data[:, i] for i, c in enumerate(lines[0].split(","))}
+
+
+def _receive_qd(seconds: float) -> np.ndarray:
+    """Joint speeds over ``seconds`` read by a separate RTDE client."""
+    import rtde_receive
+
+    r = rtde_receive.RTDEReceiveInterface("127.0.0.1")
+    samples = []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        samples.append(r.getActualQd())
+        time.sleep(0.01)
+    r.disconnect()
+    return np.array(samples)
+
+
+@pytest.mark.slow
+def test_run_loop_drives_the_emulated_arm_and_stops_it(server: Server, tmp_path: Path) -> None:
+    result = _run_client(tmp_path / "arm.csv", 2.0)
+    assert result["reason"] is None and result["cycles"] == 1000
+    log = _log(tmp_path / "arm.csv")
+    qd_cmd = np.stack([log[f"command_qd_{i}"] for i in range(6)], axis=1)
+    assert np.all(np.abs(qd_cmd) <= 1.0 + 1e-6)
+    assert np.all(np.abs(np.diff(qd_cmd, axis=0)) <= 8.0 * 0.002 + 1e-6)
+    # The arm moved as commanded: measured speed follows the command (latency aside).
+    qd = np.stack([log[f"actual_qd_{i}"] for i in range(6)], axis=1)
+    assert np.max(np.abs(qd[: result["cycles"]])) > 0.3
+    assert np.max(np.abs(_receive_qd(0.3))) < 1e-3  # at rest after the run
+
+
+@pytest.mark.slow
+def test_a_fault_mid_run_stops_the_emulated_arm(server: Server, tmp_path: Path) -> None:
+    result = _run_client(tmp_path / "fault.csv", 3.0, 700)
+    assert result["reason"] == "controller fault: ValueError: boom" and result["cycles"] == 700
+    log = _log(tmp_path / "fault.csv")
+    assert len(log["timestamp"]) == 700 + result["stop_cycles"]
+    assert np.max(np.abs(_receive_qd(0.3))) < 1e-3
+
+
+@pytest.mark.slow
+def test_the_watchdog_stops_the_arm_when_the_loop_dies(server: Server, tmp_path: Path) -> None:
+    proc = _client(RUN_SCRIPT.replace("sys.argv[1]", "'30.0'")
+                   .replace("sys.argv[2]", repr(str(tmp_path / "killed.csv")))
+                   .replace("sys.argv[3:]", "[]"))
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:  # wait until the loop runs and the arm moves
+            if (tmp_path / "killed.csv").exists() and len(
+                    (tmp_path / "killed.csv").read_text().splitlines()) > 500:
+                break
+            time.sleep(0.05)
+        moving = _receive_qd(0.2)
+        assert np.max(np.abs(moving)) > 0.05
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)  # no speedStop, no close: only the watchdog is left
+        proc.wait()
+    time.sleep(0.5)
+    assert np.max(np.abs(_receive_qd(0.3))) < 1e-3
+    _log(tmp_path / "killed.csv")  # the log on disk is whole rows only
+
+
+@pytest.mark.slow
+def test_a_lost_connection_ends_the_run_cleanly(tmp_path: Path) -> None:
+    srv = Server("--duration", "4")  # the "robot" goes away mid-run
+    try:
+        result = _run_client(tmp_path / "lost.csv", 20.0)
+    finally:
+        srv.stop()
+    reason = result["reason"] or ""
+    assert "stale state" in reason or "robot error" in reason
+    assert 0 < result["cycles"] < 10000
+    _log(tmp_path / "lost.csv")
