@@ -95,7 +95,13 @@ def make_pink(solver: str, acceleration: bool) -> StepFn:
     def step(t_s: float, q: np.ndarray, qd_prev: np.ndarray) -> np.ndarray:
         frame.set_target(pin.SE3(CIRCLE.R, CIRCLE.position(t_s)))
         configuration = pink.Configuration(model, data, q, copy_data=False)
-        qd = pink.solve_ik(configuration, [frame, posture], DT_S, solver=solver, limits=limits)
+        try:
+            qd = pink.solve_ik(configuration, [frame, posture], DT_S, solver=solver,
+                               limits=limits)
+        except Exception:
+            if accel is not None:  # the harness commands zero after a failure: tell the limit
+                accel.set_last_integration(np.zeros(6), DT_S)
+            raise
         if accel is not None:
             accel.set_last_integration(qd, DT_S)
         return np.asarray(qd)
@@ -158,11 +164,13 @@ def make_placo() -> StepFn:
 
 
 def run(step: StepFn, steps: int, warmup: int) -> dict[str, float]:
+    """Kinematic loop; failures (exceptions) are counted and the arm is commanded zero."""
     model = RobotModel()
     q, qd = Q_HOME.copy(), np.zeros(6)
     times = np.zeros(steps)
     errors = np.zeros(warmup + steps)
     failures = 0
+    first_failure = -1
     for k in range(warmup + steps):
         t_s = k * DT_S
         start = time.perf_counter()
@@ -170,6 +178,7 @@ def run(step: StepFn, steps: int, warmup: int) -> dict[str, float]:
             qd_new = step(t_s, q, qd)
         except Exception:  # a peer's failure is counted, and the arm stops this cycle
             failures += 1
+            first_failure = k if first_failure < 0 else first_failure
             qd_new = np.zeros(6)
         elapsed = time.perf_counter() - start
         if k >= warmup:
@@ -185,6 +194,7 @@ def run(step: StepFn, steps: int, warmup: int) -> dict[str, float]:
         "final_error_mm": float(errors[-1] * 1e3),
         "max_error_last_s_mm": float(last_second.max() * 1e3),
         "failures": failures,
+        "first_failure": first_failure,
     }
 
 
@@ -198,13 +208,14 @@ def main() -> None:
         ("pink daqp", lambda: make_pink("daqp", False)),
         ("pink quadprog", lambda: make_pink("quadprog", False)),
         ("pink proxqp", lambda: make_pink("proxqp", False)),
+        ("pink daqp, accel", lambda: make_pink("daqp", True)),
         ("pink proxqp, accel", lambda: make_pink("proxqp", True)),
         ("mink daqp", lambda: make_mink("daqp")),
         ("placo", make_placo),
     ]
     print(f"{args.steps} steps after {args.warmup} warm-up, dt = {DT_S * 1e3:.0f} ms")
     header = (f"{'peer':28s} {'median µs':>10s} {'p99 µs':>9s} {'final err mm':>13s} "
-              f"{'max err 1 s mm':>15s} {'failures':>9s}  tracked")
+              f"{'max err 1 s mm':>15s} {'failures':>9s} {'first':>6s}  tracked")
     print(header)
     print("-" * len(header))
     for name, make in peers:
@@ -216,7 +227,8 @@ def main() -> None:
         r = run(step, args.steps, args.warmup)
         tracked = r["max_error_last_s_mm"] < TRACKED_M * 1e3 and r["failures"] == 0
         print(f"{name:28s} {r['median_us']:10.1f} {r['p99_us']:9.1f} {r['final_error_mm']:13.4f} "
-              f"{r['max_error_last_s_mm']:15.4f} {r['failures']:9d}  {'yes' if tracked else 'no'}")
+              f"{r['max_error_last_s_mm']:15.4f} {r['failures']:9d} "
+              f"{r['first_failure'] if r['failures'] else '-':>6}  {'yes' if tracked else 'no'}")
 
 
 if __name__ == "__main__":

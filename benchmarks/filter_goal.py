@@ -21,7 +21,7 @@ from qpctrl.logfiles import WrenchLog, read_wrench_log
 from qpctrl.wrench.synthetic import hand_push_log
 
 EMA_BETAS = (0.3, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.97, 0.98, 0.99)
-KALMAN_BANDWIDTHS_HZ = (1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0, 50.0)
+KALMAN_BANDWIDTHS_HZ = (0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0, 50.0)
 
 
 def sweep(log: WrenchLog) -> dict[str, list[dict[str, float]]]:
@@ -30,13 +30,16 @@ def sweep(log: WrenchLog) -> dict[str, list[dict[str, float]]]:
     specs = [f"ema:beta={b}" for b in EMA_BETAS]
     specs += [f"kalman_steady:bandwidth_hz={f}" for f in bandwidths]
     specs += [f"kalman_steady:bandwidth_hz={f},model=random_walk" for f in bandwidths]
+    specs += [f"kalman_steady:bandwidth_hz={f},model=constant_acceleration" for f in bandwidths]
     specs += [f"butterworth:cutoff_hz={f}" for f in (5, 10, 20) if f < 0.8 * nyquist_hz]
     result = compare_filters(log, filters=specs, axes=range(6))
-    rows: dict[str, list[dict[str, float]]] = {"ema": [], "kalman": [], "kalman_rw": [], "bw": []}
+    rows: dict[str, list[dict[str, float]]] = {
+        "ema": [], "kalman": [], "kalman_rw": [], "kalman_ca": [], "bw": []}
     for score in result.filters:
         family = (
             "ema" if score.spec.startswith("ema") else "bw" if score.spec.startswith("butter")
-            else "kalman_rw" if "random_walk" in score.spec else "kalman"
+            else "kalman_rw" if "random_walk" in score.spec
+            else "kalman_ca" if "constant_acceleration" in score.spec else "kalman"
         )
         rows[family].append({
             "spec": score.spec,  # type: ignore[dict-item]
@@ -47,28 +50,52 @@ def sweep(log: WrenchLog) -> dict[str, list[dict[str, float]]]:
     return rows
 
 
-def interpolate(rows: list[dict[str, float]], x_key: str, y_key: str, x: float) -> float:
-    xs = np.array([r[x_key] for r in rows])
-    ys = np.array([r[y_key] for r in rows])
-    order = np.argsort(xs)
-    if not xs.min() <= x <= xs.max():
+def at_equal_lag(rows: list[dict[str, float]], lag_ms: float) -> float:
+    """Noise ratio of a family at ``lag_ms``, along its branch where lag falls with bandwidth
+    (a predicting model's lag turns slightly negative at high bandwidth: not that branch)."""
+    lags = [r["lag_ms"] for r in rows]
+    end = 1
+    while end < len(lags) and lags[end] < lags[end - 1]:
+        end += 1
+    xs, ys = np.array(lags[:end])[::-1], np.array([r["noise_ratio"] for r in rows[:end]])[::-1]
+    return float(np.interp(lag_ms, xs, ys)) if xs[0] <= lag_ms <= xs[-1] else float("nan")
+
+
+def at_equal_noise(rows: list[dict[str, float]], noise_ratio: float) -> float:
+    """Lag [ms] of a family where its noise ratio (rising with bandwidth) is ``noise_ratio``."""
+    noise = np.array([r["noise_ratio"] for r in rows])
+    lags = np.array([r["lag_ms"] for r in rows])
+    if not noise[0] <= noise_ratio <= noise[-1]:
         return float("nan")
-    return float(np.interp(x, xs[order], ys[order]))
+    return float(np.interp(noise_ratio, noise, lags))
 
 
 def summarise(rows: dict[str, list[dict[str, float]]]) -> dict[str, float]:
     seed_ema = next(r for r in rows["ema"] if r["spec"] == "ema:beta=0.7")
-    noise_at_lag = interpolate(rows["kalman"], "lag_ms", "noise_ratio", seed_ema["lag_ms"])
-    lag_at_noise = interpolate(rows["kalman"], "noise_ratio", "lag_ms", seed_ema["noise_ratio"])
-    summary = {
-        "seed_ema_noise_ratio": seed_ema["noise_ratio"],
-        "seed_ema_lag_ms": seed_ema["lag_ms"],
-        "kalman_noise_ratio_at_seed_lag": noise_at_lag,
-        "noise_improvement_at_equal_lag": seed_ema["noise_ratio"] / noise_at_lag,
-        "kalman_lag_ms_at_seed_noise": lag_at_noise,
-        "lag_improvement_at_equal_noise": seed_ema["lag_ms"] / lag_at_noise,
-    }
+    summary = {"seed_ema_noise_ratio": seed_ema["noise_ratio"],
+               "seed_ema_lag_ms": seed_ema["lag_ms"]}
+    for family in ("kalman", "kalman_ca"):
+        noise = at_equal_lag(rows[family], seed_ema["lag_ms"])
+        lag = at_equal_noise(rows[family], seed_ema["noise_ratio"])
+        summary[f"{family}_noise_ratio_at_seed_lag"] = noise
+        summary[f"{family}_noise_improvement_at_equal_lag"] = seed_ema["noise_ratio"] / noise
+        summary[f"{family}_lag_ms_at_seed_noise"] = lag
+        # a lag <= 0 (the model predicts) beats any positive lag: no finite ratio
+        summary[f"{family}_lag_improvement_at_equal_noise"] = (
+            float("nan") if np.isnan(lag) else seed_ema["lag_ms"] / lag if lag > 0.0
+            else float("inf"))
     return summary
+
+
+def _finite(value: object) -> object:
+    """JSON has no inf/NaN: write null."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    return value
 
 
 def main() -> None:
@@ -90,7 +117,7 @@ def main() -> None:
         rows = sweep(log)
         report.append({"log": label, "rows": rows, "summary": summarise(rows)})
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(json.dumps(_finite(report), indent=2))
         return
     for entry in report:
         print(f"== {entry['log']}")

@@ -59,7 +59,7 @@ def build_controller(model: RobotModel) -> AdmittanceController:
     """qpctrl's circle controller: reference, admittance, filter, costs and limits."""
     reference = CircleReference(radius_m=0.1, period_s=4.0, centre_m="start", plane="xy",
                                 ramp_s=2.0, path_following=PathFollowing())
-    admittance = Admittance(mass=(2.0, 2.0, 2.0, 0.05, 0.05, 0.05), damping_ratio=1.0,
+    admittance = Admittance(mass=(6.0, 6.0, 6.0, 0.05, 0.05, 0.05), damping_ratio=1.0,
                             stiffness=(500.0, 500.0, 500.0, 20.0, 20.0, 20.0),
                             selection=(1, 1, 1, 0, 0, 0), frame="base",
                             max_translation_m=0.1, max_rotation_rad=0.3, max_speed_m_s=0.5)

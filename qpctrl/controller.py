@@ -7,9 +7,9 @@ never-empty box, solve, and the defined fallback if the solve fails.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from enum import IntEnum
 from math import isfinite
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -33,8 +33,7 @@ class SolveStatus(IntEnum):
     INVALID_INPUT = 2
 
 
-@dataclass(frozen=True, slots=True)
-class ControlStep:
+class ControlStep(NamedTuple):
     """Result of :meth:`VelocityController.step` (arrays are this step's own copies)."""
 
     qd_rad_s: np.ndarray
@@ -85,12 +84,11 @@ class VelocityController:
         self.solver: BoxQPSolver = make_solver(solver) if isinstance(solver, str) else solver
         self._box = JointBox(self.limits)
         self.H = np.zeros((6, 6))
+        self._H_flat = self.H.reshape(36)  # a view, for the finiteness check
         self.g = np.zeros(6)
         self.lower_rad_s = self._box.lower
         self.upper_rad_s = self._box.upper
         self.qd_rad_s = np.zeros(6)
-        self._q_last = model.q_rad.copy()
-        self._qd_prev = np.zeros(6)
 
     def reset(self) -> None:
         """Forget the solver's warm start."""
@@ -112,10 +110,10 @@ class VelocityController:
             raise ConfigurationError(
                 f"q and qd_prev need shape (6,), got {q.shape}, {qd_prev.shape}"
             )
-        # One reduction per input: NaN or inf anywhere makes the dot product non-finite.
-        if not (isfinite(np.dot(q, q)) and isfinite(np.dot(qd_prev, qd_prev))):
+        # One reduction for both inputs: a NaN or inf in either makes q . qd_prev non-finite
+        # (inf * 0 is NaN), so a single dot product checks all twelve numbers.
+        if not isfinite(np.dot(q, qd_prev)):
             return self._invalid_input(qd_prev)
-        self._q_last[:] = q
         model, H, g, dt_s = self.model, self.H, self.g, self.dt_s
         model.update(q)
         H.fill(0.0)
@@ -124,8 +122,10 @@ class VelocityController:
             cost.accumulate(H, g, model, dt_s)
         self._box(q, qd_prev, dt_s)
         lower, upper, qd = self.lower_rad_s, self.upper_rad_s, self.qd_rad_s
+        # A NaN or inf from any cost must not reach the solver: ProxSuite spends ~1 s on a NaN
+        # Hessian before giving up. One reduction over H and g checks all 42 numbers.
         solved = (
-            isfinite(H.sum() + g.sum())
+            isfinite(np.dot(self._H_flat, self._H_flat) + np.dot(g, g))
             and self.solver.solve(H, g, lower, upper, qd)
             and isfinite(np.dot(qd, qd))
         )
@@ -146,8 +146,9 @@ class VelocityController:
 
     def _invalid_input(self, qd_prev: np.ndarray) -> ControlStep:
         if np.isfinite(qd_prev).all():
-            # Bound the stop by the last finite configuration and this previous command.
-            self._box(self._q_last, qd_prev, self.dt_s)
+            # Bound the stop by the last finite configuration (kept by the model) and this
+            # previous command.
+            self._box(self.model.q_rad, qd_prev, self.dt_s)
             self._fallback(self.qd_rad_s)
         else:
             # Without a finite previous command nothing bounds the acceleration: stop outright.

@@ -333,7 +333,7 @@ class _Engine:
                 overshoot_pct=[_mean(score.overshoot[a]) for a in axes],
                 rms_error_vs_truth=(
                     [float(np.sqrt(score.err_ss[a] / max(score.err_n, 1))) for a in axes]
-                    if self.has_truth else None
+                    if self.has_truth and score.err_n > 0 else None  # all-NaN truth: none
                 ),
                 rejected=score.filter.rejected_count,
             ))

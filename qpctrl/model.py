@@ -95,12 +95,11 @@ class RobotModel:
         if q.shape != (6,):
             raise ConfigurationError(f"q has 6 joint positions [rad], got shape {q.shape}")
         self.q_rad[:] = q
-        # computeFrameJacobian runs the forward kinematics itself and leaves the joint
-        # placements in data; updateFramePlacement then only composes the fixed TCP offset.
+        # One Pinocchio call per cycle: computeFrameJacobian runs the forward kinematics and
+        # also updates data.oMf of this frame (checked against DH in tests/test_model.py).
         self.J_tcp_base[:] = pin.computeFrameJacobian(
             self.model, self.data, self.q_rad, self.tcp_frame_id, pin.LOCAL_WORLD_ALIGNED
         )
-        pin.updateFramePlacement(self.model, self.data, self.tcp_frame_id)
 
     def frame_placement(self, q_rad: npt.ArrayLike, frame: str) -> pin.SE3:
         """Placement in ``base`` of any model frame, e.g. ``tool0`` (not for the hot path)."""

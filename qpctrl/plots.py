@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
+from mpl_toolkits.mplot3d import Axes3D
 
 from .metrics import PathSpec, columns
 
@@ -51,14 +52,16 @@ def draw_path_2d(ax: Axes, runs: Sequence[tuple[str, dict[str, np.ndarray]]],
     ax.grid(alpha=0.3)
 
 
-def draw_path_3d(ax: Axes, runs: Sequence[tuple[str, dict[str, np.ndarray]]]) -> None:
+def draw_path_3d(ax: Axes3D, runs: Sequence[tuple[str, dict[str, np.ndarray]]]) -> None:
     """TCP paths in base [m] (report figures 6, 7, 9, 10)."""
     for (name, log), colour in zip(runs, COLOURS, strict=False):
         p = columns(log, "actual_TCP_pose", 3)
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color=colour, lw=0.8, label=name)
+    ax.locator_params(nbins=4)  # fewer ticks: readable at this size
+    ax.set_box_aspect(None, zoom=0.85)  # keeps the z label inside its cell
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")  # type: ignore[attr-defined]
+    ax.set_zlabel("z [m]")
     ax.set_title("TCP path in base")
     ax.legend(loc="upper left", fontsize=8)
 
@@ -122,7 +125,9 @@ def plot_runs(runs: Sequence[tuple[str, dict[str, np.ndarray]]], path: PathSpec,
     fig = plt.figure(figsize=(14, 5.0 * (1 + n)), layout="constrained")
     grid = fig.add_gridspec(1 + n, 3)
     draw_path_2d(fig.add_subplot(grid[0, 0]), runs, path)
-    draw_path_3d(fig.add_subplot(grid[0, 1], projection="3d"), runs)
+    axes_3d = fig.add_subplot(grid[0, 1], projection="3d")
+    assert isinstance(axes_3d, Axes3D)
+    draw_path_3d(axes_3d, runs)
     draw_path_error(fig.add_subplot(grid[0, 2]), runs, path)
     for row, (name, log) in enumerate(runs, start=1):
         draw_wrench(fig.add_subplot(grid[row, 0:2]), log, name)

@@ -118,7 +118,7 @@ def run_loop(
     *,
     progress: bool = True,
     overrun_limit: int = 10,
-    stale_cycles: int = 5,
+    stale_cycles: int = 25,
     flush_every: int = 25,
 ) -> RunResult:
     """Run ``controller`` on ``robot`` for ``duration_s`` [s], logging every cycle.
@@ -145,7 +145,7 @@ def run_loop(
     try:
         with robot:
             try:
-                state = _prepare(robot, controller, guard)
+                _prepare(robot, controller, guard)
                 consecutive = 0
                 for i in range(n_cycles):
                     robot.start_cycle()
@@ -187,8 +187,8 @@ def run_loop(
                     result.max_consecutive_overruns = max(result.max_consecutive_overruns,
                                                           consecutive)
                     if real_time and consecutive >= overrun_limit:
-                        raise _StopRunError(f"deadline overrun: {consecutive} cycles in a row over "
-                                       f"{period_us:.0f} us")
+                        raise _StopRunError(f"deadline overrun: {consecutive} cycles in a row "
+                                            f"over {period_us:.0f} us")
                     if i % 50 == 49:
                         bar.update(50)
                     robot.end_cycle()

@@ -1,12 +1,12 @@
 """The last check before the arm: nothing sent exceeds the joint limits, whatever came before.
 
 :class:`CommandGuard` clips every command into the box of CORE's
-:func:`qpctrl.limits.joint_box` (into preallocated buffers): velocity, acceleration relative
-to the last command sent, and position with braking distance. So a controller bug, a NaN or a
-failed solve cannot make the arm move faster, accelerate harder or run further than the limits
-allow. It also judges the measured state (non-finite, stale, safety-stopped) and knows how the
-arm decelerates once told to stop (``speedStop`` ramps the leading axis at the stop
-deceleration), which the runner logs.
+:func:`qpctrl.limits.joint_box` (through its preallocated evaluator ``JointBox``, the one the
+QP uses): velocity, acceleration relative to the last command sent, and position with braking
+distance. So a controller bug, a NaN or a failed solve cannot make the arm move faster,
+accelerate harder or run further than the limits allow. It also judges the measured state
+(non-finite, stale, safety-stopped) and knows how the arm decelerates once told to stop
+(``speedStop`` ramps the leading axis at the stop deceleration), which the runner logs.
 """
 
 from __future__ import annotations
@@ -18,14 +18,22 @@ import numpy as np
 import numpy.typing as npt
 
 from .exceptions import ConfigurationError
-from .limits import AccelerationLimit, Limit, PositionLimit, VelocityLimit, joint_box
+from .limits import AccelerationLimit, JointBox, Limit, PositionLimit, VelocityLimit
 from .model import RobotModel
 from .robots.robot import RobotState
+
+SPEEDJ_QD_MAX_RAD_S = 3.14
+"""Largest joint speed speedJ accepts [rad/s] (ur_rtde's client-side check)."""
+SPEEDJ_A_MAX_RAD_S2 = 40.0
+"""Largest acceleration speedJ accepts [rad/s^2]."""
 
 
 @dataclass
 class SafetyLimits:
     """Limits the guard enforces on every command.
+
+    Both are capped at what ``speedJ`` accepts on every robot (ur_rtde checks
+    ``|qd| <= 3.14`` rad/s and ``a <= 40`` rad/s^2 on the client side).
 
     Attributes:
         qd_max_rad_s: Joint speed limit [rad/s], one value or six.
@@ -50,6 +58,8 @@ class SafetyLimits:
         if not (np.all(np.isfinite(a_max)) and np.all(a_max > 0)):
             raise ConfigurationError(
                 f"a_max_rad_s2 must be > 0 and finite, got {self.a_max_rad_s2}")
+        np.minimum(qd_max, SPEEDJ_QD_MAX_RAD_S, out=qd_max)
+        np.minimum(a_max, SPEEDJ_A_MAX_RAD_S2, out=a_max)
         model = self.model if self.model is not None else RobotModel()
         return [
             VelocityLimit(qd_max),
@@ -60,7 +70,7 @@ class SafetyLimits:
     @property
     def a_stop_rad_s2(self) -> float:
         """Deceleration of a stop and ceiling of the speedJ acceleration [rad/s^2]."""
-        return float(np.min(np.asarray(self.a_max_rad_s2, dtype=float)))
+        return min(float(np.min(np.asarray(self.a_max_rad_s2, dtype=float))), SPEEDJ_A_MAX_RAD_S2)
 
 
 class CommandGuard:
@@ -76,8 +86,7 @@ class CommandGuard:
         if stale_cycles < 1:
             raise ConfigurationError(f"stale_cycles must be >= 1, got {stale_cycles}")
         self.limits = limits.build()
-        self._lower = np.zeros(6)
-        self._upper = np.zeros(6)
+        self._box = JointBox(self.limits)
         self.a_stop_rad_s2 = limits.a_stop_rad_s2
         self.dt_s = dt_s
         self.stale_cycles = stale_cycles
@@ -130,9 +139,8 @@ class CommandGuard:
         qd = np.asarray(qd_rad_s, dtype=float)
         if qd.shape != (6,) or not math.isfinite(qd.sum() + state.q_rad.sum()):
             return None
-        joint_box(self.limits, state.q_rad, self.qd_prev_rad_s, self.dt_s, self._lower,
-                  self._upper)
-        np.clip(qd, self._lower, self._upper, out=self._out)
+        self._box(state.q_rad, self.qd_prev_rad_s, self.dt_s)
+        np.clip(qd, self._box.lower, self._box.upper, out=self._out)
         self.intervened = bool(np.abs(self._out - qd).max() > 1e-9)
         self.qd_prev_rad_s[:] = self._out
         return self._out

@@ -54,7 +54,7 @@ def test_circle_meets_the_undisturbed_goals(tmp_path: Path) -> None:
     assert summary["limit_violations"] == {"velocity": 0, "acceleration": 0, "position": 0}
     assert summary["qp_failures"] == 0
     assert summary["peak_velocity_ratio"] <= 1.0 + 1e-9
-    assert summary["vibration_index_rad_s2"] <= 0.1
+    assert summary["vibration_index_rad_s2"] <= 0.04
 
 
 def test_circle_recovers_from_a_20_n_push(tmp_path: Path) -> None:

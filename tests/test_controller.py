@@ -89,7 +89,10 @@ def shoulder_singularity(q1: float, q3: float, q5: float, q6: float) -> np.ndarr
     return np.array([q1, q2, q3, -q2 - q3, q5, q6])
 
 
-SHOULDER_SINGULAR = [shoulder_singularity(0.3, 1.2, 1.0, -0.5), shoulder_singularity(-2.0, -0.8, -1.4, 2.0)]
+SHOULDER_SINGULAR = [
+    shoulder_singularity(0.3, 1.2, 1.0, -0.5),
+    shoulder_singularity(-2.0, -0.8, -1.4, 2.0),
+]
 assert all(smallest_singular_value(RobotModel(), q) < 1e-9 for q in SHOULDER_SINGULAR)
 MODEL = RobotModel()
 
@@ -211,20 +214,24 @@ def test_frame_cost_without_target_is_a_configuration_error() -> None:
 def test_a_million_circle_cycles_without_a_failure() -> None:
     """pink's AccelerationLimit fails as PRIMAL_INFEASIBLE within thousands of cycles; not ours."""
     model = RobotModel()
-    # 7 rad/s^2 is active while starting from rest; the circle itself needs ~3.3 rad/s^2 here.
-    ctrl, frame = make_controller(model, a_max=7.0)
+    # 10 rad/s^2 is active for ~500 cycles while starting from rest (the circle itself needs
+    # ~3.3 rad/s^2 here); tracking has settled below 1e-5 m after ~1200 cycles.
+    ctrl, frame = make_controller(model, a_max=10.0)
     model.update(Q_HOME)
     circle = Circle(model.T_base_tcp)
     q, qd = Q_HOME.copy(), np.zeros(6)
-    failures = 0
+    failures = accel_active = 0
     worst_error_m = 0.0
     for k in range(1_000_000):
         frame.set_target(*circle.at(k * DT_S))
         step = ctrl.step(q, qd)
         failures += step.status != SolveStatus.SOLVED
+        if k < 5000:
+            accel_active += bool(np.max(np.abs(step.qd_rad_s - qd)) >= 10.0 * DT_S - 1e-12)
         qd = step.qd_rad_s
         q += qd * DT_S
         if k > 5000 and k % 1000 == 999:  # steady state, after the start from rest
             worst_error_m = max(worst_error_m, float(np.linalg.norm(frame.error_base[:3])))
     assert failures == 0
+    assert accel_active > 100  # the acceleration limit did bind
     assert worst_error_m < 1e-5

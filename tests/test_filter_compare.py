@@ -77,6 +77,15 @@ def test_compare_scores_against_truth_on_a_simulator_style_log(tmp_path: Path) -
     assert ema.rms_error_vs_truth[0] < none.rms_error_vs_truth[0]
 
 
+def test_truth_columns_without_values_give_no_error_figure(tmp_path: Path) -> None:
+    path = tmp_path / "real_arm_qpctrl.csv"
+    header = ["timestamp", *FORCE, *TRUE]
+    rows = [",".join([f"{0.002 * i:.4f}", *["0.1"] * 6, *["nan"] * 6]) for i in range(3000)]
+    path.write_text(",".join(header) + "\n" + "\n".join(rows) + "\n")
+    result = compare_filters(path, filters=["ema"])
+    assert result.filters[0].rms_error_vs_truth is None
+
+
 def test_cli_json_and_plot(ur_rtde_csv: tuple[Path, int], tmp_path: Path,
                            capsys: pytest.CaptureFixture[str]) -> None:
     plot = tmp_path / "compare.png"

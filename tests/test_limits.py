@@ -79,7 +79,8 @@ def test_braking_bound_stops_before_the_limit() -> None:
 def test_box_is_never_empty_and_respects_the_acceleration_window(
     q: np.ndarray, qd_prev: np.ndarray, v_max: float, a_max: float, a_brake: float
 ) -> None:
-    limits = [PositionLimit((Q_MIN, Q_MAX), a_brake), VelocityLimit(v_max), AccelerationLimit(a_max)]
+    limits = [PositionLimit((Q_MIN, Q_MAX), a_brake), VelocityLimit(v_max),
+              AccelerationLimit(a_max)]
     lower, upper = joint_box(limits, q, qd_prev, DT_S)
     assert np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))
     assert np.all(lower <= upper)
@@ -108,7 +109,8 @@ def test_consistent_state_box_is_inside_every_limit(
 ) -> None:
     a_brake = a_max * ratio  # braking at most the acceleration limit: always feasible
     q, qd_prev = braking_consistent_state(q_frac, qd_frac, v_max, a_brake)
-    limits = [VelocityLimit(v_max), AccelerationLimit(a_max), PositionLimit((Q_MIN, Q_MAX), a_brake)]
+    limits = [VelocityLimit(v_max), AccelerationLimit(a_max),
+              PositionLimit((Q_MIN, Q_MAX), a_brake)]
     lower, upper = joint_box(limits, q, qd_prev, DT_S)
     assert np.all(lower <= upper)
     for limit in limits:

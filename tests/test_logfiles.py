@@ -79,3 +79,19 @@ def test_real_ur_recordings_read_cleanly() -> None:
         assert np.all(np.isfinite(log.wrench_tcp_base))
         # at rest the UR's noise is a fraction of a newton: the median step is small
         assert np.median(np.abs(np.diff(log.wrench_tcp_base[:, 0]))) < 1.0
+
+
+def test_reads_what_qpctrl_cycle_log_writes(tmp_path: Path) -> None:
+    from qpctrl.cycle_log import CycleLog
+
+    rng = np.random.default_rng(2)
+    wrench, truth = rng.normal(size=(20, 6)), rng.normal(size=(20, 6))
+    z6 = np.zeros(6)
+    with CycleLog(tmp_path / "run.csv", with_true_wrench=True, flush_every=3) as log:
+        for i in range(20):
+            log.write(0.002 * i, z6, z6, z6, wrench[i], z6, z6, z6, z6, truth[i], 0, 10.0)
+    read = read_wrench_log(tmp_path / "run.csv")
+    np.testing.assert_allclose(read.timestamp_s, 0.002 * np.arange(20))
+    np.testing.assert_allclose(read.wrench_tcp_base, wrench, rtol=1e-6, atol=1e-9)
+    assert read.true_wrench_tcp_base is not None
+    np.testing.assert_allclose(read.true_wrench_tcp_base, truth, rtol=1e-6, atol=1e-9)

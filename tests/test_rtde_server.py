@@ -12,8 +12,9 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -29,7 +30,7 @@ HOME_Q_RAD = np.array([0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
 SEED = 3  # an initial sensor bias of ~3 N, so that zeroing it is visible
 
 
-def wait_until(predicate, timeout_s: float) -> bool:  # type: ignore[no-untyped-def]
+def wait_until(predicate: Callable[[], Any], timeout_s: float) -> bool:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if predicate():
@@ -38,13 +39,13 @@ def wait_until(predicate, timeout_s: float) -> bool:  # type: ignore[no-untyped-
     return bool(predicate())
 
 
-def record(receive: object, seconds: float, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+def record(receive: Any, seconds: float, names: tuple[str, ...]) -> dict[str, np.ndarray]:
     """Sample getters once per new controller timestamp for ``seconds`` of controller time."""
-    samples: dict[str, list[object]] = {name: [] for name in ("timestamp", *names)}
-    t_end = receive.getTimestamp() + seconds  # type: ignore[attr-defined]
+    samples: dict[str, list[Any]] = {name: [] for name in ("timestamp", *names)}
+    t_end = receive.getTimestamp() + seconds
     last = -1.0
     while True:
-        t = receive.getTimestamp()  # type: ignore[attr-defined]
+        t = receive.getTimestamp()
         if t > last:
             last = t
             samples["timestamp"].append(t)
@@ -62,45 +63,46 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[SimServerProces
     proc = SimServerProcess(["--seed", str(SEED)], log_path).start()
     yield proc
     assert proc.stop() == 0, proc.log()
+    assert "stopped after" in proc.final_line
 
 
 @pytest.fixture(scope="class")
-def receive(server: SimServerProcess) -> Iterator[object]:
+def receive(server: SimServerProcess) -> Iterator[Any]:
     interface = rtde_receive.RTDEReceiveInterface(HOST)
     yield interface
     interface.disconnect()
 
 
 @pytest.fixture(scope="class")
-def control(server: SimServerProcess) -> Iterator[object]:
+def control(server: SimServerProcess) -> Iterator[Any]:
     interface = rtde_control.RTDEControlInterface(HOST)
     yield interface
     interface.disconnect()
 
 
-def ensure_running(control: object) -> None:
+def ensure_running(control: Any) -> None:
     """Re-upload the control script after a test stopped it."""
-    if not control.isProgramRunning():  # type: ignore[attr-defined]
-        control.reuploadScript()  # type: ignore[attr-defined]
-        assert wait_until(control.isProgramRunning, 5.0)  # type: ignore[attr-defined]
+    if not control.isProgramRunning():
+        control.reuploadScript()
+        assert wait_until(control.isProgramRunning, 5.0)
 
 
 class TestUnmodifiedClient:
-    def test_receive_interface_reads_the_arm(self, receive: object, control: object) -> None:
+    def test_receive_interface_reads_the_arm(self, receive: Any, control: Any) -> None:
         r = receive
-        np.testing.assert_allclose(r.getActualQ(), HOME_Q_RAD, atol=1e-4)  # type: ignore[attr-defined]
-        np.testing.assert_allclose(r.getActualQd(), 0.0, atol=1e-4)  # type: ignore[attr-defined]
+        np.testing.assert_allclose(r.getActualQ(), HOME_Q_RAD, atol=1e-4)
+        np.testing.assert_allclose(r.getActualQd(), 0.0, atol=1e-4)
         # HOME_Q's TCP (flange): (-0.492, -0.133, 0.488) m, tool z pointing down
-        pose = np.array(r.getActualTCPPose())  # type: ignore[attr-defined]
+        pose = np.array(r.getActualTCPPose())
         np.testing.assert_allclose(pose[:3], [-0.4919, -0.1333, 0.4879], atol=1e-3)
-        force = np.array(r.getActualTCPForce())  # type: ignore[attr-defined]
+        force = np.array(r.getActualTCPForce())
         assert force.shape == (6,) and np.all(np.isfinite(force)) and np.linalg.norm(force) < 10
-        assert r.getRobotMode() == 7 and r.getSafetyMode() == 1  # type: ignore[attr-defined]
-        assert r.getRuntimeState() == 2  # type: ignore[attr-defined]  # the control script runs
-        assert control.isProgramRunning()  # type: ignore[attr-defined]
+        assert r.getRobotMode() == 7 and r.getSafetyMode() == 1
+        assert r.getRuntimeState() == 2  # the control script runs
+        assert control.isProgramRunning()
 
-    def test_stream_runs_at_500_hz_in_real_time(self, receive: object) -> None:
-        t0_wall, t0 = time.monotonic(), receive.getTimestamp()  # type: ignore[attr-defined]
+    def test_stream_runs_at_500_hz_in_real_time(self, receive: Any) -> None:
+        t0_wall, t0 = time.monotonic(), receive.getTimestamp()
         data = record(receive, 1.0, ())
         wall_s = time.monotonic() - t0_wall
         steps = np.diff(data["timestamp"])
@@ -109,18 +111,18 @@ class TestUnmodifiedClient:
         assert data["timestamp"][-1] - t0 == pytest.approx(wall_s, abs=0.1)
 
     def test_speedj_ramp_matches_velocity_and_acceleration(
-        self, receive: object, control: object
+        self, receive: Any, control: Any
     ) -> None:
         ensure_running(control)
         c, r = control, receive
         qd_cmd, accel = 0.3, 1.5
         log_qd, log_t = [], []
         for _ in range(400):  # 0.8 s at 500 Hz, paced by the client as on the arm
-            t_cycle = c.initPeriod()  # type: ignore[attr-defined]
-            assert c.speedJ([qd_cmd, 0, 0, 0, 0, -qd_cmd / 2], accel, 0.002)  # type: ignore[attr-defined]
-            log_t.append(r.getTimestamp())  # type: ignore[attr-defined]
-            log_qd.append(r.getActualQd())  # type: ignore[attr-defined]
-            c.waitPeriod(t_cycle)  # type: ignore[attr-defined]
+            t_cycle = c.initPeriod()
+            assert c.speedJ([qd_cmd, 0, 0, 0, 0, -qd_cmd / 2], accel, 0.002)
+            log_t.append(r.getTimestamp())
+            log_qd.append(r.getActualQd())
+            c.waitPeriod(t_cycle)
         t, qd = np.array(log_t), np.array(log_qd)
         ramp = (qd[:, 0] > 0.05) & (qd[:, 0] < 0.25)
         slope = np.polyfit(t[ramp], qd[ramp, 0], 1)[0]
@@ -130,61 +132,72 @@ class TestUnmodifiedClient:
         ramp_s = t[np.argmax(qd[:, 0] > qd_cmd - 1e-3)] - t[np.argmax(qd[:, 0] > 1e-3)]
         assert ramp_s == pytest.approx(qd_cmd / accel, abs=0.01)
         t_stop = time.monotonic()
-        assert c.speedStop(3.0)  # type: ignore[attr-defined]  # returns once at rest
+        assert c.speedStop(3.0)  # returns once at rest
         assert time.monotonic() - t_stop >= 0.08  # 0.3 rad/s at 3 rad/s^2 takes 0.1 s
-        np.testing.assert_allclose(r.getActualQd(), 0.0, atol=2e-3)  # type: ignore[attr-defined]
+        np.testing.assert_allclose(r.getActualQd(), 0.0, atol=2e-3)
 
-    def test_movej_goes_home(self, receive: object, control: object) -> None:
+    def test_movej_goes_home(self, receive: Any, control: Any) -> None:
         ensure_running(control)
-        assert control.moveJ(HOME_Q_RAD.tolist(), 1.0, 2.0)  # type: ignore[attr-defined]
-        np.testing.assert_allclose(receive.getActualQ(), HOME_Q_RAD, atol=2e-3)  # type: ignore[attr-defined]
+        assert control.moveJ(HOME_Q_RAD.tolist(), 1.0, 2.0)
+        np.testing.assert_allclose(receive.getActualQ(), HOME_Q_RAD, atol=2e-3)
 
-    def test_watchdog_stops_the_arm_when_kicks_stop(self, receive: object, control: object) -> None:
+    def test_async_movej_reports_progress_until_arrival(
+        self, receive: Any, control: Any
+    ) -> None:
+        ensure_running(control)
+        goal = (HOME_Q_RAD + np.array([0.2, 0, 0, 0, 0, 0])).tolist()
+        assert control.moveJ(goal, 1.0, 2.0, True)  # at once
+        assert control.getAsyncOperationProgress() >= 0  # running
+        assert wait_until(lambda: control.getAsyncOperationProgress() < 0, 3.0)
+        np.testing.assert_allclose(receive.getActualQ(), goal, atol=2e-3)
+        assert control.moveJ(HOME_Q_RAD.tolist(), 1.0, 2.0)
+
+    def test_watchdog_stops_the_arm_when_kicks_stop(self, receive: Any, control: Any) -> None:
         ensure_running(control)
         c, r = control, receive
-        assert c.setWatchdog(20.0)  # type: ignore[attr-defined]  # 50 ms
+        assert c.setWatchdog(20.0)  # 50 ms
         for _ in range(150):
-            t_cycle = c.initPeriod()  # type: ignore[attr-defined]
-            c.speedJ([0, 0, 0, 0, 0, 0.4], 4.0, 0.002)  # type: ignore[attr-defined]
-            c.waitPeriod(t_cycle)  # type: ignore[attr-defined]
+            t_cycle = c.initPeriod()
+            c.speedJ([0, 0, 0, 0, 0, 0.4], 4.0, 0.002)
+            c.waitPeriod(t_cycle)
         for _ in range(25):  # kicks alone keep the program alive
-            c.kickWatchdog()  # type: ignore[attr-defined]
+            c.kickWatchdog()
             time.sleep(0.01)
-        assert c.isProgramRunning() and r.getActualQd()[5] > 0.39  # type: ignore[attr-defined]
-        assert wait_until(lambda: not c.isProgramRunning(), 0.5)  # type: ignore[attr-defined]
-        assert wait_until(lambda: abs(r.getActualQd()[5]) < 1e-3, 0.5)  # type: ignore[attr-defined]
-        assert not c.speedJ([0, 0, 0, 0, 0, 0.4], 4.0, 0.002)  # type: ignore[attr-defined]
+        assert c.isProgramRunning() and r.getActualQd()[5] > 0.39
+        assert wait_until(lambda: not c.isProgramRunning(), 0.5)
+        assert wait_until(lambda: abs(r.getActualQd()[5]) < 1e-3, 0.5)
+        assert not c.speedJ([0, 0, 0, 0, 0, 0.4], 4.0, 0.002)
         ensure_running(control)
-        assert control.moveJ(HOME_Q_RAD.tolist(), 1.0, 2.0)  # type: ignore[attr-defined]
+        assert control.moveJ(HOME_Q_RAD.tolist(), 1.0, 2.0)
 
     def test_zero_ft_sensor_zeroes_the_reported_wrench(
-        self, receive: object, control: object
+        self, receive: Any, control: Any
     ) -> None:
         ensure_running(control)
         before = record(receive, 0.4, ("getActualTCPForce",))["getActualTCPForce"]
         assert np.linalg.norm(before.mean(axis=0)[:3]) > 1.0  # the seed's sensor bias
-        assert control.zeroFtSensor()  # type: ignore[attr-defined]
+        assert control.zeroFtSensor()
         time.sleep(0.01)
         after = record(receive, 0.4, ("getActualTCPForce",))["getActualTCPForce"]
         np.testing.assert_allclose(after.mean(axis=0)[:3], 0.0, atol=0.1)  # noise 0.2 N
         np.testing.assert_allclose(after.mean(axis=0)[3:], 0.0, atol=0.005)
 
     def test_unsupported_command_fails_and_is_logged(
-        self, server: SimServerProcess, receive: object, control: object
+        self, server: SimServerProcess, receive: Any, control: Any
     ) -> None:
         ensure_running(control)
-        pose = receive.getActualTCPPose()  # type: ignore[attr-defined]
-        assert not control.moveL(pose, 0.1, 0.5)  # type: ignore[attr-defined]
+        pose = receive.getActualTCPPose()
+        assert not control.moveL(pose, 0.1, 0.5)
         with pytest.raises(RuntimeError):  # getters raise when the script cannot answer
-            control.getForwardKinematics()  # type: ignore[attr-defined]
+            control.getForwardKinematics()
         assert wait_until(lambda: "command 3 (moveL) is not emulated" in server.log(), 2.0)
         ensure_running(control)
 
-    def test_file_recording_reads_in_filters_compare(self, receive: object, tmp_path: Path) -> None:
+    def test_file_recording_reads_in_filters_compare(self, receive: Any, tmp_path: Path) -> None:
         csv_path = tmp_path / "recording.csv"
-        assert receive.startFileRecording(str(csv_path))  # type: ignore[attr-defined]
+        assert receive.startFileRecording(str(csv_path))
         time.sleep(1.0)
-        receive.stopFileRecording()  # type: ignore[attr-defined]
+        receive.stopFileRecording()
         header = csv_path.read_text().splitlines()[0].split(",")
         assert header[0] == "timestamp" and "actual_TCP_force_5" in header
         out = subprocess.run(
@@ -200,7 +213,7 @@ class TestUnmodifiedClient:
 
 class TestServing:
     def test_several_clients_and_a_second_commander_is_refused(
-        self, server: SimServerProcess, control: object
+        self, server: SimServerProcess, control: Any
     ) -> None:
         first = rtde_receive.RTDEReceiveInterface(HOST)
         second = rtde_receive.RTDEReceiveInterface(HOST)
@@ -210,8 +223,8 @@ class TestServing:
             rtde_control.RTDEControlInterface(HOST)  # the registers belong to `control`
         first.disconnect()
         second.disconnect()
-        assert control.isProgramRunning()  # type: ignore[attr-defined]
-        assert control.zeroFtSensor()  # type: ignore[attr-defined]
+        assert control.isProgramRunning()
+        assert control.zeroFtSensor()
 
     @pytest.mark.parametrize(
         ("port", "garbage"),
@@ -219,7 +232,7 @@ class TestServing:
          (30003, b"\x00\x00\x00\x00")],
     )
     def test_garbage_client_is_dropped_and_serving_goes_on(
-        self, server: SimServerProcess, receive: object, port: int, garbage: bytes
+        self, server: SimServerProcess, receive: Any, port: int, garbage: bytes
     ) -> None:
         with socket.create_connection((HOST, port), timeout=2.0) as sock:
             sock.sendall(garbage)
@@ -228,18 +241,18 @@ class TestServing:
             while data:  # the server closes the connection (the dashboard greets first)
                 data = sock.recv(4096)
         assert "dropped" in server.log()
-        t = receive.getTimestamp()  # type: ignore[attr-defined]
-        assert wait_until(lambda: receive.getTimestamp() > t + 0.02, 1.0)  # type: ignore[attr-defined]
+        t = receive.getTimestamp()
+        assert wait_until(lambda: receive.getTimestamp() > t + 0.02, 1.0)
 
     def test_client_vanishing_mid_setup_is_dropped(
-        self, server: SimServerProcess, receive: object
+        self, server: SimServerProcess, receive: Any
     ) -> None:
         sock = socket.create_connection((HOST, 30004), timeout=2.0)
         sock.sendall(b"\x00\x05V\x00\x02" + b"\x00\x1bO")  # version, then half a setup
         sock.recv(16)
         sock.close()
-        t = receive.getTimestamp()  # type: ignore[attr-defined]
-        assert wait_until(lambda: receive.getTimestamp() > t + 0.02, 1.0)  # type: ignore[attr-defined]
+        t = receive.getTimestamp()
+        assert wait_until(lambda: receive.getTimestamp() > t + 0.02, 1.0)
         assert wait_until(lambda: server.log().count("disconnected") >= 1, 1.0)
 
     def test_dashboard_answers(self, server: SimServerProcess) -> None:
@@ -256,6 +269,21 @@ class TestServing:
         assert replies["robotmode"] == "Robotmode: RUNNING"
         assert replies["fly away"].startswith("could not understand")
 
+    def test_ur_rtde_dashboard_client(self, server: SimServerProcess) -> None:
+        dashboard_client = pytest.importorskip("dashboard_client")
+        dashboard = dashboard_client.DashboardClient(HOST)
+        dashboard.connect()
+        try:
+            assert dashboard.polyscopeVersion() == "5.15.0.0"
+            assert dashboard.getSerialNumber().isdigit()
+            assert dashboard.isInRemoteControl()
+            assert dashboard.running()  # the class's control script
+            assert dashboard.programState().startswith("PLAYING")
+            dashboard.powerOn()
+            dashboard.brakeRelease()
+        finally:
+            dashboard.disconnect()
+
     def test_stream_at_a_lower_frequency(self, server: SimServerProcess) -> None:
         slow = rtde_receive.RTDEReceiveInterface(HOST, 125.0)
         try:
@@ -265,9 +293,9 @@ class TestServing:
         np.testing.assert_allclose(np.median(steps), 0.008, rtol=1e-6)
 
     def test_new_commander_takes_over_a_running_script(
-        self, server: SimServerProcess, control: object
+        self, server: SimServerProcess, control: Any
     ) -> None:
-        control.disconnect()  # type: ignore[attr-defined]  # the script keeps running
+        control.disconnect()  # the script keeps running
         successor = rtde_control.RTDEControlInterface(HOST)  # stopScript, dashboard stop, upload
         try:
             assert successor.isProgramRunning()
@@ -309,8 +337,20 @@ class TestScriptedPush:
         finally:
             r.disconnect()
         t, force = data["timestamp"], data["getActualTCPForce"]
-        peak = np.argmin(force[:, 2])
-        assert force[peak, 2] == pytest.approx(PUSH_FZ_N, abs=2.0)  # + bias and noise
-        assert t[peak] == pytest.approx(PUSH_START_S + PUSH_S / 2, abs=0.05)
+        assert np.min(force[:, 2]) == pytest.approx(PUSH_FZ_N, abs=2.0)  # + bias and noise
+        # a half sine is above half its peak for the middle 2/3 of its duration
+        above = t[force[:, 2] < PUSH_FZ_N / 2]
+        assert (above[0] + above[-1]) / 2 == pytest.approx(PUSH_START_S + PUSH_S / 2, abs=0.02)
+        assert above[-1] - above[0] == pytest.approx(PUSH_S * 2 / 3, abs=0.03)
         quiet = (t < PUSH_START_S) | (t > PUSH_START_S + PUSH_S)
         assert np.max(np.abs(force[quiet, 2])) < 2.0
+
+
+def test_bad_push_option_is_a_clear_error() -> None:
+    out = subprocess.run([*SERVER_CMD, "--push", "1,2,3"], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == [
+        "qpctrl sim-server: error: --push '1,2,3': expected START_S,DURATION_S,FX,FY,FZ "
+        "(five numbers)"
+    ]

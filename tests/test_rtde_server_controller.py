@@ -201,3 +201,32 @@ def test_other_programs_are_not_run(caplog: pytest.LogCaptureFixture) -> None:
         ctrl.program_received("my_program", "def my_program():\n  movej([0,0,0,0,0,0])\nend\n")
     assert not ctrl.script.playing
     assert "my_program" in caplog.text
+
+
+def test_motion_start_is_the_first_nonzero_speedj(controller: EmulatedController) -> None:
+    client = Client(controller)
+    started: list[int] = []
+    controller.script.on_motion_start.append(lambda: started.append(controller.cycle))
+    for _ in range(10):  # holding still (as during a bias calibration) is not a start
+        client.send(client.setp, "i8d", 9, 0, 0, 0, 0, 0, 0, 4.0, 0.002)
+        controller.tick(0.0)
+    assert started == []
+    for _ in range(10):
+        client.send(client.setp, "i8d", 9, 0.01, 0, 0, 0, 0, 0, 4.0, 0.002)
+        controller.tick(0.0)
+    assert len(started) == 1
+
+
+def test_watchdog_zero_turns_it_off(controller: EmulatedController) -> None:
+    client = Client(controller)
+    client.send(client.one_double, "id", 35, 50.0)
+    controller.tick(0.0)
+    client.send(client.no_cmd, "i", 0)
+    controller.tick(0.0)
+    client.send(client.one_double, "id", 35, 0.0)  # setWatchdog(0)
+    controller.tick(0.0)
+    assert client.out_int(0) == 2
+    client.send(client.no_cmd, "i", 0)
+    for _ in range(100):  # 0.2 s without a write: would have expired at 50 Hz
+        controller.tick(0.0)
+    assert controller.script.playing

@@ -70,7 +70,7 @@ def test_package_round_trip_in_arbitrary_chunks() -> None:
         PackageType.CONTROL_PACKAGE_START
     )
     reader = PackageReader()
-    got = []
+    got: list[tuple[PackageType, bytes]] = []
     for i in range(len(stream)):  # one byte at a time: the worst split recv can produce
         got.extend(reader.feed(stream[i : i + 1]))
     assert got == [

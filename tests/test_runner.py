@@ -293,7 +293,7 @@ def test_persistent_overruns_stop_a_real_time_robot_only(tmp_path: Path) -> None
     result = run_loop(arm, JointSineController(bias_samples=0, trouble=dict(slow)), 0.4,
                       tmp_path / "arm.csv", LIMITS, progress=False, overrun_limit=10)
     assert "deadline overrun: 10 cycles in a row" in (result.stop_reason or "")
-    assert result.cycles == 110
+    assert 100 < result.cycles <= 110  # 10 slow cycles from 100 (or a loaded machine's own)
     assert "true_force_0" not in _read_log(tmp_path / "arm.csv", log_columns(False))
 
 

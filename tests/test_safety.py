@@ -109,3 +109,13 @@ def test_bad_limits_are_configuration_errors() -> None:
         CommandGuard(SafetyLimits(a_max_rad_s2=float("inf")), DT)
     with pytest.raises(ConfigurationError, match="stale_cycles"):
         CommandGuard(SafetyLimits(), DT, stale_cycles=0)
+
+
+def test_limits_are_capped_at_what_speedj_accepts() -> None:
+    guard = CommandGuard(SafetyLimits(qd_max_rad_s=np.pi, a_max_rad_s2=100.0), DT)
+    q = np.array([0.0, -1.5, 1.5, -1.5, -1.5, 0.0])
+    guard.reset(_state(q))
+    guard.qd_prev_rad_s[:] = 3.14
+    out = guard.filter(_state(q, DT), np.full(6, np.pi))
+    assert out is not None and np.all(out <= 3.14)
+    assert guard.a_stop_rad_s2 == 40.0

@@ -189,3 +189,19 @@ def test_tcp_pose_matches_the_kinematic_model() -> None:
     model.update(state.q_rad)
     T = se3_from_pose_vector(state.tcp_pose_base)
     assert np.allclose(pin.log6(model.T_base_tcp.inverse() * T).vector, 0.0, atol=1e-9)
+
+
+def test_hand_spring_damps_the_tcp_velocity() -> None:
+    """With K = 0 the hand is a pure damper: F = -D v_tcp (v from the TCP's motion)."""
+    hand = HandSpring(0.0, 10.0, (0.0, 0.0, 0.0), stiffness_n_m=0.0, damping_n_s_m=10.0,
+                      max_force_n=100.0)
+    sim = SimulatedUR5e(SimConfig(disturbances=[hand], **QUIET))
+    poses = []
+    for _ in range(200):
+        sim.command_velocity(np.array([0.3, -0.2, 0.0, 0.0, 0.0, 0.0]), 5.0)
+        sim.advance()
+        poses.append(sim.read_state().tcp_pose_base[:3])
+    v_tcp = (poses[-2] - poses[-3]) / 0.002  # the velocity the last period's force used
+    force = sim.read_state().true_wrench_tcp_base[:3]
+    assert np.linalg.norm(v_tcp) > 0.05
+    np.testing.assert_allclose(force, -10.0 * v_tcp, rtol=1e-6, atol=1e-9)

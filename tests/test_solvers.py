@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
+from test_controller import DT_S, Q_HOME, make_controller, run_circle
 
 from qpctrl.controller import SolveStatus, VelocityController
-from qpctrl.costs import DampingCost, FrameCost, PostureCost
+from qpctrl.costs import Cost, DampingCost, FrameCost, PostureCost
 from qpctrl.exceptions import ConfigurationError
 from qpctrl.limits import AccelerationLimit, PositionLimit, VelocityLimit
 from qpctrl.model import RobotModel
 from qpctrl.solvers import SOLVER_NAMES, ProxsuiteBoxSolver, make_solver
-from test_controller import DT_S, Q_HOME, make_controller, run_circle
 
 
 def random_box_qp(rng: np.random.Generator) -> tuple[np.ndarray, ...]:
@@ -88,7 +90,8 @@ def test_warm_start_tracks_as_well_as_a_cold_start(weight: float) -> None:
 def test_the_stall_check_catches_proxsuites_default_tolerance() -> None:
     # ProxSuite's defaults (eps_abs = 1e-5, no duality-gap check) let the warm start stop on
     # the previous cycle's solution: the check above must see it.
-    assert warm_start_stalls(1e-2, ProxsuiteBoxSolver(eps_abs=1e-5, eps_duality_gap_abs=None))
+    defaults = ProxsuiteBoxSolver(eps_abs=1e-5, eps_duality_gap_abs=None, rho=1e-6)
+    assert warm_start_stalls(1e-2, defaults)
 
 
 class FailingSolver:
@@ -129,3 +132,38 @@ def test_a_non_finite_cost_returns_the_fallback() -> None:
     step = ctrl.step(Q_HOME, np.full(6, 0.1))
     assert step.status == SolveStatus.FALLBACK
     np.testing.assert_allclose(step.qd_rad_s, 0.08)
+
+
+class NanHessianCost(Cost):
+    """A broken user cost: NaN in H only, g untouched."""
+
+    def accumulate(self, H: np.ndarray, g: np.ndarray, model: RobotModel, dt_s: float) -> None:
+        H[2, 2] = np.nan
+
+
+def test_a_non_finite_hessian_alone_returns_the_fallback() -> None:
+    model = RobotModel()
+    ctrl = VelocityController(model, [PostureCost(1.0, Q_HOME + 0.1), NanHessianCost()],
+                              [VelocityLimit(model), AccelerationLimit(10.0)], DT_S)
+    start = time.perf_counter()
+    step = ctrl.step(Q_HOME, np.full(6, -0.1))
+    assert time.perf_counter() - start < 0.5  # bounded by max_iter, no hang in the loop
+    assert step.status == SolveStatus.FALLBACK
+    np.testing.assert_allclose(step.qd_rad_s, -0.08)
+    # The next valid cycle solves again (the broken QP does not poison the warm start).
+    ctrl.costs.pop()
+    ctrl.costs.append(DampingCost(1e-6))
+    assert ctrl.step(Q_HOME, np.zeros(6)).status == SolveStatus.SOLVED
+
+
+@pytest.mark.parametrize("name", SOLVER_NAMES)
+def test_the_controller_runs_on_every_backend_by_name(name: str) -> None:
+    model_a, model_b = RobotModel(), RobotModel()
+    reference, frame_a = make_controller(model_a, a_max=10.0)
+    other, frame_b = make_controller(model_b, a_max=10.0, solver=name)
+    assert other.solver.name == name
+    _, steps_a = run_circle(reference, frame_a, model_a, 300)
+    _, steps_b = run_circle(other, frame_b, model_b, 300)
+    for a, b in zip(steps_a, steps_b, strict=True):
+        assert b.status == SolveStatus.SOLVED
+        np.testing.assert_allclose(b.qd_rad_s, a.qd_rad_s, atol=1e-6)

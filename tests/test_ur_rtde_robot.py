@@ -217,25 +217,29 @@ def test_a_fault_mid_run_stops_the_emulated_arm(server: Server, tmp_path: Path) 
 
 
 @pytest.mark.slow
-def test_the_watchdog_stops_the_arm_when_the_loop_dies(server: Server, tmp_path: Path) -> None:
+def test_the_watchdog_stops_the_arm_when_the_loop_hangs(server: Server, tmp_path: Path) -> None:
+    """SIGSTOP freezes the client with its connections open: only the watchdog can stop the arm.
+
+    (A killed client closes its sockets, and the emulator decelerates on that alone, so a
+    frozen one is the test of the watchdog.)
+    """
+    log = tmp_path / "frozen.csv"
     proc = _client(RUN_SCRIPT.replace("sys.argv[1]", "'30.0'")
-                   .replace("sys.argv[2]", repr(str(tmp_path / "killed.csv")))
-                   .replace("sys.argv[3:]", "[]"))
+                   .replace("sys.argv[2]", repr(str(log))).replace("sys.argv[3:]", "[]"))
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:  # wait until the loop runs and the arm moves
-            if (tmp_path / "killed.csv").exists() and len(
-                    (tmp_path / "killed.csv").read_text().splitlines()) > 500:
+            if log.exists() and len(log.read_text().splitlines()) > 500:
                 break
             time.sleep(0.05)
-        moving = _receive_qd(0.2)
-        assert np.max(np.abs(moving)) > 0.05
+        assert np.max(np.abs(_receive_qd(0.2))) > 0.05
+        os.kill(proc.pid, signal.SIGSTOP)  # the loop hangs: no speedJ, no kick, no close
+        time.sleep(0.5)
+        assert np.max(np.abs(_receive_qd(0.3))) < 1e-3
     finally:
-        os.kill(proc.pid, signal.SIGKILL)  # no speedStop, no close: only the watchdog is left
+        proc.kill()
         proc.wait()
-    time.sleep(0.5)
-    assert np.max(np.abs(_receive_qd(0.3))) < 1e-3
-    _log(tmp_path / "killed.csv")  # the log on disk is whole rows only
+    _log(log)  # what the client wrote is whole rows only
 
 
 @pytest.mark.slow
@@ -249,3 +253,28 @@ def test_a_lost_connection_ends_the_run_cleanly(tmp_path: Path) -> None:
     assert "stale state" in reason or "robot error" in reason
     assert 0 < result["cycles"] < 10000
     _log(tmp_path / "lost.csv")
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_the_emulated_arm_and_keeps_the_log(server: Server, tmp_path: Path) -> None:
+    log = tmp_path / "ctrlc.csv"
+    proc = _client(RUN_SCRIPT.replace("sys.argv[1]", "'30.0'")
+                   .replace("sys.argv[2]", repr(str(log))).replace("sys.argv[3:]", "[]"))
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if log.exists() and len(log.read_text().splitlines()) > 500:
+                break
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result["reason"] == "interrupted (Ctrl-C)"
+    rows = _log(log)
+    assert len(rows["timestamp"]) == result["cycles"] + result["stop_cycles"]
+    assert np.max(np.abs(_receive_qd(0.3))) < 1e-3

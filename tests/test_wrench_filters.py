@@ -125,8 +125,9 @@ def test_spike_gate_rejects_short_spikes_but_passes_a_real_jump() -> None:
     assert f.estimate[2] == pytest.approx(40.0, abs=0.5)
 
 
-def test_kalman_tracks_a_step_within_its_designed_lag() -> None:
-    f = KalmanWrenchFilter(steady_state=True, bandwidth_hz=8.0)
+@pytest.mark.parametrize("model", ["random_walk", "constant_rate", "constant_acceleration"])
+def test_kalman_tracks_a_step_within_its_designed_lag(model: str) -> None:
+    f = KalmanWrenchFilter(steady_state=True, bandwidth_hz=8.0, model=model)  # type: ignore[arg-type]
     rise_s = f.rise_time_s(0.9)
     assert np.all(rise_s > 0.0) and np.all(rise_s < 0.1)
     step = np.where(np.arange(2000)[:, None] >= 500, 10.0, 0.0) * np.array([1, 1, 1, .05, .05, .05])
@@ -137,9 +138,12 @@ def test_kalman_tracks_a_step_within_its_designed_lag() -> None:
         crossing = np.flatnonzero(estimate[500:, axis] >= 0.9 * level[axis])[0]
         # the step is reached within the designed rise time (+ a few samples of noise)
         assert crossing <= samples_to_90[axis] + 5
-    # and the steady-state estimate noise matches the model's prediction within 25 %
+    # on a constant wrench the noise left is sigma * sqrt(sum h^2), h the impulse response
+    impulse = np.diff(f.step_response(2000), axis=0, prepend=0.0)
+    predicted = UR_NOISE_STD_WRENCH * np.sqrt((impulse**2).sum(axis=0))
     residual = estimate[1000:] - level
-    np.testing.assert_allclose(residual.std(axis=0), f.estimate_std, rtol=0.25)
+    np.testing.assert_allclose(residual.std(axis=0), predicted, rtol=0.2)
+    assert np.all(predicted < 0.5 * UR_NOISE_STD_WRENCH)
 
 
 def test_kalman_full_and_steady_agree_at_regular_steps_and_differ_sanely_at_irregular() -> None:
@@ -164,13 +168,15 @@ def test_kalman_from_still_segment_estimates_the_noise() -> None:
 
 
 @pytest.mark.parametrize("name", ["none", "ema", "butterworth", "kalman", "kalman_steady",
-                                  "saturation+ema+deadband"])
+                                  "saturation+ema+deadband", "kalman_steady:random_walk",
+                                  "kalman:constant_acceleration"])
 def test_block_form_equals_sample_by_sample(name: str) -> None:
     measured = noisy(signals()["push"], seed=7)
     dts = np.full(len(measured), DT)
     dts[1000:1010] = 0.005  # an irregular stretch goes sample by sample
     measured[1500] = np.nan  # a rejected sample inside a run
-    f = make_filter(name)
+    name, _, model = name.partition(":")
+    f = make_filter(name, **({"model": model} if model else {}))
     f.reset()
     loop = np.array([f.update(x, dt).copy() for x, dt in zip(measured, dts, strict=True)])
     f.reset()

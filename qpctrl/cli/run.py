@@ -174,8 +174,8 @@ def print_summary(run: TaskRun) -> None:
         f"  path      rms {_mm(s['radial_mm']['rms'])}  max {_mm(s['radial_mm']['max'])}  "
         f"aspect {_num(s['aspect_ratio'], 4)}  stuck {_num(s['time_stuck_s'], 3)} s",
         f"  vibration {_num(s['vibration_index_rad_s2'], 3)} rad/s^2 (pushes included "
-        f"{_num(s['vibration_all_rad_s2'], 3)})   recovery "
-        f"{[_num(v, 3) for v in s['recovery_s']]} s",
+        f"{_num(s['vibration_all_rad_s2'], 3)})   recovery after pushes "
+        f"[{', '.join('never' if v is None else f'{v:.3f}' for v in s['recovery_s'])}] s",
         f"  limits    violations v/a/q {s['limit_violations']['velocity']}/"
         f"{s['limit_violations']['acceleration']}/{s['limit_violations']['position']}, "
         f"peak v {_num(s['peak_velocity_ratio'], 2)}, a {_num(s['peak_acceleration_ratio'], 2)}"

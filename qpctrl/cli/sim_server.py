@@ -33,7 +33,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("task", nargs="?", type=Path, metavar="TASK",
                         help="task file: its simulator options, and its disturbances timed "
-                        "from the client's first speedJ (the start of its control loop)")
+                        "from the client's first non-zero speedJ (its controller's start)")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to bind (default: loopback only; 0.0.0.0 for all)")
     parser.add_argument("--seed", type=int, help="seed of sensor noise and bias")
@@ -92,10 +92,11 @@ def build_sim_config(args: argparse.Namespace) -> SimConfig:
 
 
 def schedule_task_disturbances(task_path: Path, sim: SimulatedUR5e, server: SimServer) -> None:
-    """Add the task's disturbances at the client's first speedJ (its control loop's t = 0).
+    """Add the task's disturbances at the client's first non-zero speedJ (its t = 0).
 
     That is when ``qpctrl run`` starts its controller, after the move home and the bias
-    samples, so the pushes come at the same point of the run as in the in-process simulator.
+    calibration (zero speedJ), so the pushes come at the same point of the run as in the
+    in-process simulator.
     """
     from ..taskfile import build, load_task
 

@@ -7,26 +7,28 @@ A cost adds its share of ``H`` and ``g`` in place; that is the whole protocol.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from ..model import RobotModel
 
 
-@runtime_checkable
-class Cost(Protocol):
-    """A soft term of the QP: adds its Hessian and gradient contribution in place."""
+class Cost(ABC):
+    """A soft term of the QP: adds its Hessian and gradient contribution in place.
 
+    Write a new cost by subclassing this (or :class:`ResidualCost` for the error + Jacobian
+    form) and implementing :meth:`accumulate`.
+    """
+
+    @abstractmethod
     def accumulate(self, H: np.ndarray, g: np.ndarray, model: RobotModel, dt_s: float) -> None:
         """Add this cost's Hessian to ``H`` (6x6, C-contiguous) and gradient to ``g`` (6,).
 
         ``model`` has already been updated at this cycle's joint positions.
         """
-        ...
 
 
-class ResidualCost(ABC):
+class ResidualCost(Cost):
     r"""Helper base for a cost written as a residual: a Jacobian and a desired velocity.
 
     A subclass fills ``self.jacobian`` (m x 6) and ``self.desired`` (m,) in :meth:`compute`
@@ -34,8 +36,8 @@ class ResidualCost(ABC):
 
     .. math:: \tfrac12 \| J \dot q - v^* \|^2_W + \tfrac12 \mu \, \dot q^T \dot q
 
-    with ``W = diag(weight)`` (the weight multiplies the *squared* residual) and ``mu`` the
-    value :meth:`compute` returns (0 for no extra damping).
+    with ``W = diag(weight)`` (the weight multiplies the *squared* residual; fixed at
+    construction) and ``mu`` the value :meth:`compute` returns (0 for no extra damping).
     """
 
     def __init__(self, dim: int, weight: np.ndarray) -> None:

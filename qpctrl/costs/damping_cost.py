@@ -7,9 +7,10 @@ import numpy.typing as npt
 
 from ..exceptions import ConfigurationError
 from ..model import RobotModel
+from .cost import Cost
 
 
-class DampingCost:
+class DampingCost(Cost):
     """Velocity regularisation ``1/2 sum_i w_i qd_i^2``.
 
     Args:

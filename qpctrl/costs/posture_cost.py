@@ -7,9 +7,10 @@ import numpy.typing as npt
 
 from ..exceptions import ConfigurationError
 from ..model import RobotModel
+from .cost import Cost
 
 
-class PostureCost:
+class PostureCost(Cost):
     r"""Joint posture cost ``1/2 sum_i w_i (qd_i - gain (q*_i - q_i) / dt)^2``.
 
     Args:

@@ -6,9 +6,10 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import ConfigurationError
+from .limit import Limit
 
 
-class AccelerationLimit:
+class AccelerationLimit(Limit):
     """Joint acceleration limit on the change of commanded velocity per cycle.
 
     ``qd_prev - a_max dt <= qd <= qd_prev + a_max dt`` with ``qd_prev`` the velocity commanded

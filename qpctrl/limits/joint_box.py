@@ -25,7 +25,7 @@ class JointBox:
         self.lower, self.upper = self._box[0], self._box[1]
         self._w_lower, self._w_upper = self._window[0], self._window[1]
         # Limits that declare ``ordered = True`` never return lower > upper: skip the check.
-        self._plan = [(limit.bounds, bool(getattr(limit, "ordered", False))) for limit in self.limits]
+        self._plan = [(limit.bounds, limit.ordered) for limit in self.limits]
 
     def __call__(self, q_rad: np.ndarray, qd_prev_rad_s: np.ndarray, dt_s: float) -> None:
         """Compute the combined box of this cycle into ``lower`` and ``upper``."""
@@ -36,7 +36,7 @@ class JointBox:
             return
         minimum, maximum = np.minimum, np.maximum
         first = True
-        w_lower, w_upper, box, window = self._w_lower, self._w_upper, self._box, self._window
+        w_lower, w_upper = self._w_lower, self._w_upper
         for bounds, ordered in self._plan:
             if first:
                 bounds(q_rad, qd_prev_rad_s, dt_s, lower, upper)
@@ -50,8 +50,11 @@ class JointBox:
                 minimum(w_lower, w_upper, out=w_lower)
             # Clip the window into the box: their intersection when they overlap, otherwise
             # the box's end nearest to the window (as close to the limit as allowed).
-            maximum(window, lower, out=window)
-            minimum(window, upper, out=box)
+            maximum(w_lower, lower, w_lower)
+            minimum(w_lower, upper, w_lower)
+            maximum(w_upper, lower, w_upper)
+            minimum(w_upper, upper, upper)
+            np.copyto(lower, w_lower)
 
 
 def joint_box(

@@ -2,21 +2,22 @@
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from abc import ABC, abstractmethod
 
 import numpy as np
 
 
-@runtime_checkable
-class Limit(Protocol):
+class Limit(ABC):
     """A hard limit that reduces to a velocity window ``lower <= qd <= upper`` [rad/s].
 
     ``priority`` orders limits when their windows conflict (see :func:`joint_box`): the higher
     priority limit wins. Acceleration limits are 2 (physical), velocity 1, position 0.
     """
 
-    priority: int
+    priority: int = 0
+    ordered: bool = False
 
+    @abstractmethod
     def bounds(
         self,
         q_rad: np.ndarray,
@@ -26,4 +27,3 @@ class Limit(Protocol):
         upper_out: np.ndarray,
     ) -> None:
         """Write this limit's lower and upper velocity bounds [rad/s] into the out arrays."""
-        ...

@@ -7,9 +7,10 @@ import numpy.typing as npt
 
 from ..exceptions import ConfigurationError
 from ..model import RobotModel
+from .limit import Limit
 
 
-class PositionLimit:
+class PositionLimit(Limit):
     r"""Keep every joint able to stop at ``a_brake`` before its position limits.
 
     After moving one cycle at ``qd`` the joint must still be able to stop before the limit at
@@ -20,9 +21,10 @@ class PositionLimit:
 
     and symmetrically toward ``q_min``. If the previous command satisfied this bound, the
     next bound is at least ``qd_prev - a dt``: with an :class:`AccelerationLimit` of at least
-    ``a_brake`` the bound can always be met, so the arm always stops before the limit. A joint
-    already beyond a limit gets the bound ``(q_max - q) / dt`` (return within one cycle), which
-    :func:`joint_box` caps by the velocity and acceleration windows.
+    ``a_brake`` the bound can always be met, so the arm always stops before the limit (for
+    ``q += qd dt``). A joint already beyond a limit (by more than ``a_brake dt^2 / 2``) gets the
+    bound ``qd <= -a_brake dt``: it must move back, and :func:`joint_box` lets the acceleration
+    and velocity windows decide how fast.
 
     Args:
         q_limits: A :class:`RobotModel` (its URDF limits) or a pair ``(q_min_rad, q_max_rad)``.
@@ -32,6 +34,7 @@ class PositionLimit:
     """
 
     priority = 0
+    ordered = False  # beyond a limit, lower may exceed upper
 
     def __init__(
         self,
@@ -39,6 +42,8 @@ class PositionLimit:
         a_brake_rad_s2: float | npt.ArrayLike = 10.0,
         margin_rad: float = 0.0,
     ) -> None:
+        if not margin_rad >= 0.0:
+            raise ConfigurationError(f"margin_rad must be >= 0, got {margin_rad}")
         if isinstance(q_limits, RobotModel):
             q_min, q_max = q_limits.q_min_rad, q_limits.q_max_rad
         else:
@@ -52,10 +57,10 @@ class PositionLimit:
             raise ConfigurationError("q_min + margin must be below q_max - margin on every joint")
         if not np.all(np.isfinite(self.a_brake_rad_s2)) or np.any(self.a_brake_rad_s2 <= 0.0):
             raise ConfigurationError(f"a_brake_rad_s2 must be finite, > 0: {a_brake_rad_s2!r}")
-        self._two_over_a = 2.0 / self.a_brake_rad_s2
-        self._neg_a = -self.a_brake_rad_s2
-        self._d = np.zeros((2, 6))
         self._t = np.zeros((2, 6))
+        self._t_lower, self._t_upper = self._t[0], self._t[1]
+        self._dt_s = 0.0
+        self._prepare(0.002)
 
     def bounds(
         self,
@@ -66,15 +71,27 @@ class PositionLimit:
         upper_out: np.ndarray,
     ) -> None:
         """Write the braking-distance bounds [rad/s]."""
-        d, t = self._d, self._t
-        # Row 0: distance to q_min, row 1: distance to q_max [rad]; both sides in one pass.
-        np.subtract(q_rad, self.q_min_rad, out=d[0])
-        np.subtract(self.q_max_rad, q_rad, out=d[1])
-        np.multiply(d, self._two_over_a, out=t)
-        t += dt_s * dt_s
+        if dt_s != self._dt_s:
+            self._prepare(dt_s)
+        # Both sides in one (2, 6) pass. Row 0: toward q_min, row 1: toward q_max, with
+        # t = dt^2 + 2 d / a and d the distance to the limit [rad].
+        t = self._t
+        np.multiply(self._sign_two_over_a, q_rad, out=t)
+        t += self._offset
         # Beyond a limit (d < -a dt^2 / 2) the root is clamped: the joint must move back.
         np.maximum(t, 0.0, out=t)
         np.sqrt(t, out=t)
-        t -= dt_s
-        np.multiply(t[0], self._neg_a, out=lower_out)
-        np.multiply(t[1], self.a_brake_rad_s2, out=upper_out)
+        t *= self._signed_a
+        np.add(self._t_lower, self._shift_lower, out=lower_out)
+        np.add(self._t_upper, self._shift_upper, out=upper_out)
+
+    def _prepare(self, dt_s: float) -> None:
+        """Constants of the bound for one control period."""
+        two_over_a = 2.0 / self.a_brake_rad_s2
+        self._sign_two_over_a = np.stack([two_over_a, -two_over_a])
+        self._offset = np.stack([-self.q_min_rad * two_over_a, self.q_max_rad * two_over_a])
+        self._offset += dt_s * dt_s
+        self._signed_a = np.stack([-self.a_brake_rad_s2, self.a_brake_rad_s2])
+        self._shift_lower = self.a_brake_rad_s2 * dt_s
+        self._shift_upper = -self.a_brake_rad_s2 * dt_s
+        self._dt_s = dt_s

@@ -7,9 +7,10 @@ import numpy.typing as npt
 
 from ..exceptions import ConfigurationError
 from ..model import RobotModel
+from .limit import Limit
 
 
-class VelocityLimit:
+class VelocityLimit(Limit):
     """Symmetric joint velocity limit ``-qd_max <= qd <= qd_max``.
 
     Args:

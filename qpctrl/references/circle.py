@@ -138,6 +138,7 @@ class CircleReference:
         self._h0 = 0.0
         self._position = np.zeros(3)
         self._p_out = np.zeros(3)
+        self._deviation = np.zeros(3)
         self._R0 = np.eye(3)
 
     @property
@@ -197,8 +198,9 @@ class CircleReference:
             self._phase = self._time_phase(tau)
             self._rate = nominal_rate
         elif dt > 0.0:
-            deviation = float(np.linalg.norm(np.asarray(p_tcp_base) - self._position))
-            wanted = max(1.0 / (1.0 + (deviation / pf.slowdown_distance_m) ** 2),
+            np.subtract(p_tcp_base, self._position, out=self._deviation)
+            deviation2 = float(self._deviation @ self._deviation)  # squared distance [m^2]
+            wanted = max(1.0 / (1.0 + deviation2 / pf.slowdown_distance_m**2),
                          pf.min_rate_ratio)
             # first-order smoothing of the slow-down keeps the phase rate continuous
             self._ratio += (wanted - self._ratio) * min(1.0, dt / pf.rate_change_time_s)

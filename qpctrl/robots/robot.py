@@ -4,7 +4,8 @@ Semantics follow the UR controller as driven through ur_rtde: ``command_velocity
 ``speedJ``, ``stop`` is ``speedStop``, ``move_to`` is ``moveJ``. A cycle is
 ``start_cycle() -> read_state() -> ... -> command_velocity() -> end_cycle()``; ``end_cycle``
 waits for the next 2 ms period on the arm and advances the physics by one period in the
-simulator.
+simulator. A robot may say ``real_time = False`` (the simulator): its time does not run on the
+wall clock, so the runner counts deadline overruns but does not stop for them.
 """
 
 from __future__ import annotations

@@ -15,8 +15,6 @@ from __future__ import annotations
 from pathlib import Path
 from types import TracebackType
 
-import math
-
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -24,6 +22,7 @@ import pinocchio as pin
 from ..exceptions import ConfigurationError, RobotError
 from ..model import default_urdf_path
 from ..spatial import se3_from_pose_vector
+from .command_checks import check_in_range, checked_joint_vector
 from .disturbances import Disturbance
 from .ft_sensor import SimulatedFTSensor
 from .robot import RobotState
@@ -78,14 +77,14 @@ class SimulatedUR5e:
         self._disturbance_wrench = np.zeros(6)
         self._contact_wrench = np.zeros(6)
         self.true_wrench_tcp_base = np.zeros(6)
-        self._p_tcp_prev = np.zeros(6)
+        self._p_tcp_prev = np.zeros(3)
         self._v_tcp = np.zeros(3)
         self._pose = np.zeros(6)
         self.protective_stop = False
         self.emergency_stop = False
         self._closed = False
         mujoco.mj_kinematics(self.model, self.data)
-        self._p_tcp_prev[:3] = self.data.site_xpos[self._ids.tcp_site]
+        self._p_tcp_prev[:] = self.data.site_xpos[self._ids.tcp_site]
         self._ft.measure(self.true_wrench_tcp_base)
 
     def _set_servo_gains(self, bandwidth_hz: float, damping_ratio: float) -> None:
@@ -136,9 +135,9 @@ class SimulatedUR5e:
         self._period += 1
         mujoco.mj_kinematics(m, d)
         p_tcp = d.site_xpos[ids.tcp_site]
-        np.subtract(p_tcp, self._p_tcp_prev[:3], out=self._v_tcp)
+        np.subtract(p_tcp, self._p_tcp_prev, out=self._v_tcp)
         self._v_tcp /= self.dt_s
-        self._p_tcp_prev[:3] = p_tcp
+        self._p_tcp_prev[:] = p_tcp
         self._measure_contacts(p_tcp)
         np.add(self._disturbance_wrench, self._contact_wrench, out=self.true_wrench_tcp_base)
         self._ft.measure(self.true_wrench_tcp_base)
@@ -160,7 +159,7 @@ class SimulatedUR5e:
         # xfrc_applied acts at the body's centre of mass: move the force's moment there.
         xfrc = d.xfrc_applied[ids.tool_body]
         xfrc[:3] = w[:3]
-        xfrc[3:] = w[3:] + np.cross(p_tcp - d.xipos[ids.tool_body], w[:3])
+        xfrc[3:] = w[3:] + _cross(p_tcp - d.xipos[ids.tool_body], w[:3])
 
     def _measure_contacts(self, p_tcp: np.ndarray) -> None:
         """Sum the contact wrenches on the tool geoms, at the TCP in base orientation."""
@@ -181,15 +180,15 @@ class SimulatedUR5e:
             force = sign * (frame.T @ self._contact6[:3])
             torque = sign * (frame.T @ self._contact6[3:])
             w[:3] += force
-            w[3:] += torque + np.cross(con.pos - p_tcp, force)
+            w[3:] += torque + _cross(con.pos - p_tcp, force)
 
     def start_move(self, q_rad: np.ndarray, speed_rad_s: float, acceleration_rad_s2: float) -> None:
         """Start a moveJ (non-blocking); it progresses in :meth:`advance`."""
-        q = self._check_vector(q_rad, "q_rad")
+        q = checked_joint_vector(q_rad, "q_rad")
         if np.any(q < self.q_min_rad) or np.any(q > self.q_max_rad):
             raise ConfigurationError(f"moveJ target {q.tolist()} is outside the joint limits")
-        self._check_scalar(speed_rad_s, "speed_rad_s", QD_MAX_RAD_S)
-        self._check_scalar(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
+        check_in_range(speed_rad_s, "speed_rad_s", QD_MAX_RAD_S)
+        check_in_range(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
         if not self._stopped():
             self._ctrl.move(q, speed_rad_s, acceleration_rad_s2)
 
@@ -243,17 +242,17 @@ class SimulatedUR5e:
 
     def command_velocity(self, qd_rad_s: np.ndarray, acceleration_rad_s2: float) -> None:
         """speedJ; ignored during a safety stop (as the UR refuses it)."""
-        qd = self._check_vector(qd_rad_s, "qd_rad_s")
+        qd = checked_joint_vector(qd_rad_s, "qd_rad_s")
         if np.abs(qd).max() > QD_MAX_RAD_S:
             raise ConfigurationError(f"speedJ joint speeds must be within +-{QD_MAX_RAD_S:.4f} "
                                      f"rad/s, got {qd.tolist()}")
-        self._check_scalar(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
+        check_in_range(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
         if not self._stopped():
             self._ctrl.speed(qd, acceleration_rad_s2)
 
     def stop(self, deceleration_rad_s2: float) -> None:
         """speedStop: decelerate to rest at ``deceleration_rad_s2`` (leading axis)."""
-        self._check_scalar(deceleration_rad_s2, "deceleration_rad_s2", A_MAX_RAD_S2)
+        check_in_range(deceleration_rad_s2, "deceleration_rad_s2", A_MAX_RAD_S2)
         self._ctrl.stop(deceleration_rad_s2)
 
     def zero_ft_sensor(self) -> None:
@@ -296,15 +295,8 @@ class SimulatedUR5e:
     ) -> None:
         self.close()
 
-    @staticmethod
-    def _check_vector(value: np.ndarray, name: str) -> np.ndarray:
-        v = np.asarray(value, dtype=float)
-        # A NaN or inf anywhere makes the sum non-finite: one reduction instead of two.
-        if v.shape != (6,) or not math.isfinite(v.sum()):
-            raise ConfigurationError(f"{name} must be 6 finite numbers, got {value!r}")
-        return v
 
-    @staticmethod
-    def _check_scalar(value: float, name: str, upper: float) -> None:
-        if not (np.isfinite(value) and 0.0 < value <= upper):
-            raise ConfigurationError(f"{name} must be in (0, {upper}], got {value!r}")
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of 3-vectors (np.cross costs ~10x more on this size)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])

@@ -5,14 +5,14 @@ ur_rtde is an optional dependency (``pip install 'qpctrl[ur]'``), imported when 
 ``speedJ(qd, a, dt)`` -> ``waitPeriod``. The RTDE watchdog is armed with the first speedJ of the
 control loop (not before: a blocking ``moveJ`` to the home pose sends nothing while it runs) and
 refreshed by every command, or by ``kickWatchdog`` in a cycle without one, so the arm stops by
-itself if this process dies. ``close`` (and leaving the context manager, on any exception or
-Ctrl-C) sends ``speedStop``, stops the control script and disconnects.
+itself if this process dies. ``stop`` ramps to rest with a real-time ``speedJ(0, a)`` while
+the watchdog is armed; ``close`` (and leaving the context manager, on any exception or Ctrl-C)
+sends ``speedStop``, stops the control script and disconnects.
 """
 
 from __future__ import annotations
 
 import contextlib
-import math
 import time
 from types import ModuleType, TracebackType
 from typing import Any
@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import ConfigurationError, RobotConnectionError, RobotError, SafetyStopError
+from .command_checks import check_in_range, checked_joint_vector
 from .robot import RobotState
 
 QD_MAX_RAD_S = 3.14
@@ -47,7 +48,8 @@ class URRobot:
     Args:
         host: The robot's address (``127.0.0.1`` for ``qpctrl sim-server``).
         frequency_hz: RTDE and control frequency [Hz]; 500 on e-Series.
-        watchdog_hz: The arm stops if no command arrives for ``1 / watchdog_hz`` [s].
+        watchdog_hz: The arm stops if no command arrives for ``1 / watchdog_hz`` [s] (40 ms by
+            default: a stalled or dead process stops the arm within that time).
         stop_deceleration_rad_s2: Deceleration of ``close``'s speedStop [rad/s^2].
     """
 
@@ -58,7 +60,7 @@ class URRobot:
         self,
         host: str,
         frequency_hz: float = 500.0,
-        watchdog_hz: float = 50.0,
+        watchdog_hz: float = 25.0,
         stop_deceleration_rad_s2: float = 10.0,
     ) -> None:
         if not isinstance(host, str) or not host.strip():
@@ -112,11 +114,11 @@ class URRobot:
     # --- commands ------------------------------------------------------------------------------
     def command_velocity(self, qd_rad_s: np.ndarray, acceleration_rad_s2: float) -> None:
         """``speedJ(qd, a, dt)``; arms the watchdog on the first call."""
-        qd = _checked_vector(qd_rad_s, "qd_rad_s")
+        qd = checked_joint_vector(qd_rad_s, "qd_rad_s")
         if np.any(np.abs(qd) > QD_MAX_RAD_S):
             raise ConfigurationError(f"speedJ speeds must be within +-{QD_MAX_RAD_S} rad/s, "
                                      f"got {qd.tolist()}")
-        _check_scalar(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
+        check_in_range(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
         if not self._watchdog_armed:
             self._call("setWatchdog", self.watchdog_hz)
             self._watchdog_armed = True
@@ -124,9 +126,18 @@ class URRobot:
         self._commanded = True
 
     def stop(self, deceleration_rad_s2: float) -> None:
-        """``speedStop(a)``."""
-        _check_scalar(deceleration_rad_s2, "deceleration_rad_s2", A_MAX_RAD_S2)
-        self._call("speedStop", float(deceleration_rad_s2))
+        """Decelerate to rest, leading axis at ``deceleration_rad_s2`` (speedStop semantics).
+
+        Inside the control loop (watchdog armed) this is ``speedJ(0, a, dt)``: the same ramp,
+        but real-time. ur_rtde's ``speedStop`` waits, sending nothing, until the arm is at rest,
+        which lets the watchdog expire when stopping takes longer than its period. The runner
+        keeps cycling until the arm rests; :meth:`close` then sends ``speedStop``.
+        """
+        check_in_range(deceleration_rad_s2, "deceleration_rad_s2", A_MAX_RAD_S2)
+        if self._watchdog_armed:
+            self._call("speedJ", [0.0] * 6, float(deceleration_rad_s2), self.dt_s)
+        else:
+            self._call("speedStop", float(deceleration_rad_s2))
         self._commanded = True
 
     def zero_ft_sensor(self) -> None:
@@ -140,9 +151,9 @@ class URRobot:
         The move is sent asynchronously and watched every period, so a lost connection, a
         safety stop or a move that does not arrive in time raises instead of blocking forever.
         """
-        q = _checked_vector(q_rad, "q_rad")
-        _check_scalar(speed_rad_s, "speed_rad_s", QD_MAX_RAD_S)
-        _check_scalar(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
+        q = checked_joint_vector(q_rad, "q_rad")
+        check_in_range(speed_rad_s, "speed_rad_s", QD_MAX_RAD_S)
+        check_in_range(acceleration_rad_s2, "acceleration_rad_s2", A_MAX_RAD_S2)
         if self._watchdog_armed:
             raise RobotError("move_to is for before the control loop (the watchdog is armed)")
         start = self.read_state()
@@ -214,13 +225,46 @@ class URRobot:
         if self._closed:
             return
         self._closed = True
-        if self._control is not None:
+        # ur_rtde waits without a timeout for the script to confirm stopScript: on a dead
+        # connection that would hang, so only a robot still streaming is asked (the watchdog
+        # or the lost connection has stopped the arm otherwise).
+        if self._control is not None and self._streaming():
+            with contextlib.suppress(RobotError, RuntimeError):
+                self._ramp_to_rest()
             for name, args in (("speedStop", (self.stop_deceleration_rad_s2,)),
                                ("stopScript", ())):
-                # A failure means the connection is gone: the watchdog has stopped the arm.
                 with contextlib.suppress(RuntimeError):
                     getattr(self._control, name)(*args)
         self._disconnect()
+
+    def _ramp_to_rest(self, timeout_s: float = 3.0) -> None:
+        """With the watchdog armed: real-time stop ramp, fed every period, until at rest."""
+        if not self._watchdog_armed:
+            return
+        self.stop(self.stop_deceleration_rad_s2)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            self.start_cycle()
+            at_rest = float(np.max(np.abs(self._receive.getActualQd()))) < 1e-3
+            self.end_cycle()
+            if at_rest:
+                return
+
+    def _streaming(self) -> bool:
+        """The robot is connected and its state timestamp advances (within 100 ms)."""
+        r = self._receive
+        try:
+            if r is None or not r.isConnected() or not self._control.isConnected():
+                return False
+            first = r.getTimestamp()
+            deadline = time.monotonic() + 0.1
+            while time.monotonic() < deadline:
+                time.sleep(0.004)
+                if r.getTimestamp() != first:
+                    return True
+        except RuntimeError:
+            pass
+        return False
 
     def _disconnect(self) -> None:
         for iface in (self._control, self._receive):
@@ -238,15 +282,3 @@ class URRobot:
         tb: TracebackType | None,
     ) -> None:
         self.close()
-
-
-def _checked_vector(value: np.ndarray, name: str) -> np.ndarray:
-    v = np.asarray(value, dtype=float)
-    if v.shape != (6,) or not np.all(np.isfinite(v)):
-        raise ConfigurationError(f"{name} must be 6 finite numbers, got {value!r}")
-    return v
-
-
-def _check_scalar(value: float, name: str, upper: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and 0.0 < value <= upper):
-        raise ConfigurationError(f"{name} must be in (0, {upper}], got {value!r}")

@@ -66,10 +66,11 @@ class ControlScript:
         self._async_writes = 0
         self._async_op_id = 0
         self._watchdog_cycles = 0
-        self._cycle = 0
+        self._script_state = int(ScriptState.READY)
         self._motion_started = False
         self.on_motion_start: list[Callable[[], None]] = []
-        """Called at the first speedJ after each program start (a control loop's t = 0)."""
+        """Called at the first non-zero speedJ after each program start: a control loop's
+        t = 0 (qpctrl's runner holds the arm with zero speedJ while it calibrates the bias)."""
         self._names_int = [f"input_int_register_{i}" for i in range(48)]
         self._names_double = [f"input_double_register_{i}" for i in range(48)]
         self._q = np.zeros(6)
@@ -116,7 +117,7 @@ class ControlScript:
         self._arm.stop(PROGRAM_STOP_DECELERATION_RAD_S2)
         log.info("control script stopped: %s", reason)
 
-    def client_lost(self) -> None:
+    def client_lost(self, state: RobotState) -> None:
         """The connection writing the command registers closed: stop the arm, keep the program.
 
         The real controller would keep executing the last speedJ; the emulator stops instead.
@@ -124,12 +125,15 @@ class ControlScript:
         if self.playing:
             self._arm.stop(PROGRAM_STOP_DECELERATION_RAD_S2)
             self._executing = False
-            log.warning("control client disconnected: decelerating the arm to rest")
+            if self._at_rest(state):
+                log.info("control client disconnected (the arm is at rest)")
+            else:
+                log.warning("control client disconnected while the arm moves: decelerating "
+                            "it to rest at %.0f rad/s^2", PROGRAM_STOP_DECELERATION_RAD_S2)
 
     # --- one cycle -----------------------------------------------------------------------------
     def step(self, cycle: int, state: RobotState) -> None:
         """One ``sync()`` of the script, before the arm advances ``cycle``."""
-        self._cycle = cycle
         if not self.playing:
             return
         if self._watchdog_expired(cycle):
@@ -146,14 +150,14 @@ class ControlScript:
         command = self._inputs.get_int(self._names_int[self._offset])
         self._inputs.consume_command()
         if command in REALTIME_COMMANDS:
-            if self._run(command, state):
+            if self._run(command):
                 self._signal(ScriptState.READY)
         elif command == 0:
             self._executing = False
             self._signal(ScriptState.READY)
         elif not self._executing:
             self._executing = True
-            if self._run(command, state) and self._blocked_until is None:
+            if self._run(command) and self._blocked_until is None:
                 self._signal(ScriptState.DONE)
 
     def _watchdog_expired(self, cycle: int) -> bool:
@@ -163,9 +167,11 @@ class ControlScript:
         last = self._inputs.updated_cycle.get(name, cycle)
         if cycle - last <= self._watchdog_cycles:
             return False
+        value = self._inputs.get_int(name)
         self.stop_program(
             f"RTDE watchdog expired: {name} not updated for {(cycle - last) * self._arm.dt_s:.3f}"
-            f" s (limit {self._watchdog_cycles * self._arm.dt_s:.3f} s)"
+            f" s (limit {self._watchdog_cycles * self._arm.dt_s:.3f} s; last written: "
+            f"{command_name(value)} ({value}); script state {self._script_state})"
         )
         return True
 
@@ -181,19 +187,20 @@ class ControlScript:
             self._q[i] = self._double(i)
         return self._q
 
-    def _run(self, command: int, state: RobotState) -> bool:
+    def _run(self, command: int) -> bool:
         """Execute one command; False if it stopped the program."""
         arm = self._arm
         try:
             if command == SPEEDJ:
-                arm.command_velocity(self._joint_vector(), self._double(6))
-                if not self._motion_started:
+                qd = self._joint_vector()
+                arm.command_velocity(qd, self._double(6))
+                if not self._motion_started and np.any(qd != 0.0):
                     self._motion_started = True
                     for callback in self.on_motion_start:
                         callback()
             elif command == SPEED_STOP:
                 arm.stop(self._double(0))
-                self._blocked_until = _at_rest
+                self._blocked_until = self._at_rest
             elif command == MOVEJ:
                 arm.start_move(self._joint_vector().copy(), self._double(6), self._double(7))
                 if self._int(1) == 1:
@@ -222,13 +229,18 @@ class ControlScript:
         return True
 
     def _set_watchdog(self, min_frequency_hz: float) -> None:
-        if not (math.isfinite(min_frequency_hz) and min_frequency_hz > 0.0):
-            raise ValueError(f"watchdog frequency must be > 0 Hz, got {min_frequency_hz}")
+        if not (math.isfinite(min_frequency_hz) and min_frequency_hz >= 0.0):
+            raise ValueError(f"watchdog frequency must be >= 0 Hz, got {min_frequency_hz}")
+        if min_frequency_hz == 0.0:  # no minimum update rate: the watchdog is off
+            self._watchdog_cycles = 0
+            log.info("watchdog off")
+            return
         self._watchdog_cycles = max(1, math.ceil(1.0 / (min_frequency_hz * self._arm.dt_s)))
         log.info("watchdog set: stop if not refreshed within %.3f s", 1.0 / min_frequency_hz)
 
     # --- registers -----------------------------------------------------------------------------
     def _signal(self, value: ScriptState) -> None:
+        self._script_state = int(value)
         self._outputs.set_int(f"output_int_register_{self._offset}", int(value))
 
     def _write_async_progress(self, value: int) -> None:
@@ -241,6 +253,9 @@ class ControlScript:
             register += min(value, 32767) + 32768
         self._outputs.set_int(f"output_int_register_{2 + self._offset}", register)
 
-
-def _at_rest(state: RobotState) -> bool:
-    return float(np.max(np.abs(state.qd_rad_s))) < AT_REST_RAD_S
+    def _at_rest(self, state: RobotState) -> bool:
+        """The stop is over: the controller's target is at rest (as stopj returns), or, for an
+        arm without a target, the measured speed is below ``AT_REST_RAD_S``."""
+        target_qd = getattr(self._arm, "target_qd_rad_s", None)
+        qd = state.qd_rad_s if target_qd is None else target_qd
+        return float(np.max(np.abs(qd))) < AT_REST_RAD_S

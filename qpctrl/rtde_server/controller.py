@@ -87,7 +87,7 @@ class EmulatedController:
         released = self.inputs.release(connection_id)
         command_register = f"input_int_register_{self.script.register_offset}"
         if command_register in released:
-            self.script.client_lost()
+            self.script.client_lost(self.state)
 
     def unlock_protective_stop(self) -> bool:
         """Dashboard ``unlock protective stop``; False if the arm cannot be unlocked."""

@@ -28,7 +28,7 @@ class SimServerProcess:
         timeout_s: How long to wait for the server to bind its ports [s].
     """
 
-    def __init__(self, args: list[str], log_path: Path, timeout_s: float = 90.0) -> None:
+    def __init__(self, args: list[str], log_path: str | Path, timeout_s: float = 90.0) -> None:
         self.args = list(args)
         self.log_path = Path(log_path)
         self.timeout_s = timeout_s
@@ -47,9 +47,10 @@ class SimServerProcess:
         ready, _, _ = select.select([self._proc.stdout], [], [], self.timeout_s)
         self.banner = self._proc.stdout.readline() if ready else ""
         if READY_MARK not in self.banner:
-            self.stop()
-            raise SimServerError(f"sim-server did not start within {self.timeout_s:.0f} s: "
-                                 f"{self.banner.strip()!r}; log:\n{self.log()}")
+            code = self.stop()
+            why = (f"exited with code {code}" if self.banner or code not in (None, 0, -15)
+                   else f"did not start within {self.timeout_s:.0f} s")
+            raise SimServerError(f"sim-server {why}; log:\n{self.log()}")
         return self
 
     def log(self) -> str:

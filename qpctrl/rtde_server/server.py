@@ -48,7 +48,8 @@ class SimServer:
     Args:
         sim: The arm (``qpctrl.robots.SimulatedUR5e``); the server advances it in real time.
         host: Address to bind; loopback unless given explicitly.
-        rtde_port, dashboard_port, script_port: Ports (the client only uses the defaults).
+        rtde_port, dashboard_port, script_port: Ports (the client only uses the defaults; 0
+            lets the OS choose, see :attr:`ports` after :meth:`bind`).
         rt_priority: SCHED_FIFO priority of the serving thread (Linux, needs CAP_SYS_NICE);
             0 keeps normal scheduling. Less jitter on a loaded machine.
     """
@@ -93,6 +94,7 @@ class SimServer:
                                          f"{error.strerror or error}") from None
                 listener.setblocking(False)
                 self._listeners[listener] = service
+                self.ports[service] = listener.getsockname()[1]  # the OS's pick for port 0
         except SimServerError:
             self._close_all()
             raise
@@ -225,6 +227,9 @@ class SimServer:
             action()
         except PeerError as error:
             self._drop(conn, f"dropped: {error}")
+        except Exception:  # a bug or input no check foresaw: lose this client, not the server
+            log.exception("%r: unexpected error on its data", conn)
+            self._drop(conn, "dropped after an internal error")
 
     def _publish(self) -> None:
         cycle = self.controller.cycle

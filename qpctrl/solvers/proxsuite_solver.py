@@ -17,9 +17,15 @@ EPS_REL = 0.0
 #: PROXQP_SOLVED at points up to ~4e-5 away from the optimum (residuals 1e-10, a box bound
 #: "active" in the dual but not in the primal). Checking the duality gap removes that.
 EPS_DUALITY_GAP_ABS = 1e-9
-#: Iteration cap: a 6-variable box QP converges in a handful of iterations; hitting this is a
-#: failure reported as such, not a hang in the control loop.
-MAX_ITER = 200
+#: Proximal regularisation of the primal variable (default 1e-6). A warm start keeps the
+#: previous x as the proximal centre; 1e-10 lets one iteration leave it instead of two on
+#: the circle (measured: 2 -> 1 iteration, ~13 -> ~10 us, solution error 3e-11 -> 5e-11 rad/s).
+RHO = 1e-10
+#: Iteration caps (outer and inner; ProxSuite's defaults are 10000 and 1500): a 6-variable box
+#: QP converges in 1-8 iterations here; hitting a cap is a failure reported as such, not a
+#: stall of the control loop (with the defaults a NaN Hessian takes ~1 s).
+MAX_ITER = 50
+MAX_ITER_IN = 20
 
 
 class ProxsuiteBoxSolver:
@@ -30,6 +36,7 @@ class ProxsuiteBoxSolver:
         eps_abs, eps_rel: Stopping tolerances on the residuals (see :data:`EPS_ABS`).
         eps_duality_gap_abs: Duality-gap tolerance; ``None`` leaves ProxSuite's default (no
             duality-gap check).
+        rho: Proximal regularisation (see :data:`RHO`; ProxSuite's default is 1e-6).
 
     The first call initialises the QP; each later call updates ``H``, ``g`` and the box in
     place and warm-starts from the previous primal-dual solution.
@@ -43,11 +50,13 @@ class ProxsuiteBoxSolver:
         eps_abs: float = EPS_ABS,
         eps_rel: float = EPS_REL,
         eps_duality_gap_abs: float | None = EPS_DUALITY_GAP_ABS,
+        rho: float = RHO,
     ) -> None:
         self.n = n
         self.eps_abs = eps_abs
         self.eps_rel = eps_rel
         self.eps_duality_gap_abs = eps_duality_gap_abs
+        self.rho = rho
         self._qp = self._make_qp()
         self._initialised = False
         self.iterations = 0
@@ -57,6 +66,8 @@ class ProxsuiteBoxSolver:
         qp.settings.eps_abs = self.eps_abs
         qp.settings.eps_rel = self.eps_rel
         qp.settings.max_iter = MAX_ITER
+        qp.settings.max_iter_in = MAX_ITER_IN
+        qp.settings.default_rho = self.rho
         if self.eps_duality_gap_abs is not None:
             qp.settings.check_duality_gap = True
             qp.settings.eps_duality_gap_abs = self.eps_duality_gap_abs

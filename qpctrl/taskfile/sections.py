@@ -143,7 +143,7 @@ REFERENCE_CIRCLE = Section(
 ADMITTANCE = Section(
     "admittance",
     (
-        Key("mass_kg", "vector", 2.0, "kg", "Virtual mass, x y z.", positive=True, length=3,
+        Key("mass_kg", "vector", 5.0, "kg", "Virtual mass, x y z.", positive=True, length=3,
             broadcast=True),
         Key("inertia_kg_m2", "vector", 0.05, "kg m^2", "Virtual rotational inertia.",
             positive=True, length=3, broadcast=True),
@@ -249,15 +249,16 @@ BASELINE = Section(
 TOP_LEVEL = ("task", "robot", "reference", "admittance", "filter", "bias", "qp", "limits",
              "baseline")
 
-_FILTER_KIND = Key("kind", "choice", "kalman", doc="Wrench filter: `none`, `ema` (the seed's), "
-                   "`butterworth`, `kalman`, `kalman_steady`.",
+_FILTER_KIND = Key("kind", "choice", "kalman_steady",
+                   doc="Wrench filter: `none`, `ema` (the seed's), `butterworth`, `kalman`, "
+                   "`kalman_steady` (same filter, precomputed gain).",
                    choices=("none", "ema", "butterworth", "kalman", "kalman_steady"))
 _KALMAN_KEYS = (
     Key("force_noise_std_n", "float", 0.2, "N", "kalman: measurement noise std of a force axis.",
         positive=True, maximum=50.0),
     Key("torque_noise_std_nm", "float", 0.005, "Nm", "kalman: measurement noise std of a "
         "torque axis.", positive=True, maximum=10.0),
-    Key("bandwidth_hz", "float", 10.0, "Hz", "kalman: bandwidth; sets the process noise "
+    Key("bandwidth_hz", "float", 5.0, "Hz", "kalman: bandwidth; sets the process noise "
         "(the steady state is a Butterworth corner at this frequency).", positive=True,
         maximum=249.0),
     Key("model", "choice", "constant_rate", doc="kalman: per-axis model, `constant_rate` "
@@ -289,7 +290,10 @@ def key_table() -> str:
     for section in sections:
         title = "[[robot.disturbances]]" if section is DISTURBANCE else f"[{section.name}]"
         if section.name != "filter" or ("filter", "kind") not in seen:
-            lines += ["", f"`{title}` — {section.doc}", "",
+            doc = section.doc
+            if section.name == "filter":
+                doc = "The wrench filter; only the keys of the chosen `kind` are accepted."
+            lines += ["", f"`{title}` — {doc}", "",
                       "| key | type [unit] | default | meaning |", "|---|---|---|---|"]
         for key in section.keys:
             if (section.name, key.name) in seen:

@@ -6,17 +6,20 @@ The model, per axis, for a wrench pushed by a hand or built up by a contact:
     x = (w, \\dot w), \\quad \\ddot w = \\text{white noise of density } q, \\quad
     z = w + v, \\; v \\sim \\mathcal N(0, \\sigma^2)
 
-(``model="constant_rate"``), or a random walk :math:`\\dot w` = white noise
-(``model="random_walk"``, whose steady state is an exponential moving average). The
+(``model="constant_rate"``); a random walk, :math:`\\dot w` = white noise
+(``model="random_walk"``, whose steady state is an exponential moving average); or
+:math:`\\dddot w` = white noise (``model="constant_acceleration"``, force, rate and its rate). The
 measurement std comes from the sensor figures or a still segment; the process noise either
 directly (``process_noise`` [N^2/s^3] or [N^2/s] for the random walk) or from the wanted
 bandwidth: the steady-state filter of this model is, in continuous time, a Butterworth
 low-pass of corner :math:`\\omega_0 = (q / (\\sigma^2 \\Delta t))^{1/4}` (``(.)^{1/2}`` for the
-random walk), so ``bandwidth_hz`` sets :math:`q = \\sigma^2 \\Delta t \\, \\omega_0^4`.
+random walk, ``(.)^{1/6}`` for constant acceleration), so ``bandwidth_hz`` sets
+:math:`q = \\sigma^2 \\Delta t \\, \\omega_0^{2n}` with n states per axis.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any, Literal
 
 import numpy as np
@@ -27,7 +30,9 @@ from scipy import linalg, signal
 from ..exceptions import ConfigurationError
 from .filter import UR_NOISE_STD_WRENCH, WrenchFilter, six_vector
 
-Model = Literal["constant_rate", "random_walk"]
+Model = Literal["random_walk", "constant_rate", "constant_acceleration"]
+#: states per axis: the wrench and its derivatives up to the one driven by white noise
+MODEL_ORDER = {"random_walk": 1, "constant_rate": 2, "constant_acceleration": 3}
 
 
 class KalmanWrenchFilter(WrenchFilter):
@@ -44,7 +49,7 @@ class KalmanWrenchFilter(WrenchFilter):
         measurement_std: Sensor noise std per axis [N, Nm] (default: measured UR figures).
         bandwidth_hz: Wanted bandwidth [Hz] (used when ``process_noise`` is None).
         process_noise: Spectral density q per axis (overrides ``bandwidth_hz``).
-        model: ``"constant_rate"`` or ``"random_walk"``.
+        model: ``"constant_rate"`` (default), ``"random_walk"`` or ``"constant_acceleration"``.
         steady_state: Use the precomputed steady-state gain (the fast path).
     """
 
@@ -60,18 +65,18 @@ class KalmanWrenchFilter(WrenchFilter):
         **kwargs: Any,
     ) -> None:
         super().__init__(**kwargs)
-        if model not in ("constant_rate", "random_walk"):
-            raise ConfigurationError(f"Kalman model: constant_rate or random_walk, got {model!r}")
+        if model not in MODEL_ORDER:
+            raise ConfigurationError(f"Kalman model must be one of {list(MODEL_ORDER)}: {model!r}")
         self.model: Model = model
         self.steady_state = bool(steady_state)
         self.name = "kalman_steady" if steady_state else "kalman"
-        self._n = 2 if model == "constant_rate" else 1
+        self._n = MODEL_ORDER[model]
         self.r = six_vector(measurement_std, "measurement_std", positive=True) ** 2
         if process_noise is None:
             if not 0.0 < bandwidth_hz < 0.5 / self.dt_s:
                 raise ConfigurationError(f"bandwidth_hz must be in (0, Nyquist): {bandwidth_hz}")
             omega = 2.0 * np.pi * bandwidth_hz
-            self.q = self.r * self.dt_s * omega ** (4 if self._n == 2 else 2)
+            self.q = self.r * self.dt_s * omega ** (2 * self._n)
         else:
             self.q = six_vector(process_noise, "process_noise", positive=True)
         self.bandwidth_hz = float(bandwidth_hz) if process_noise is None else None
@@ -110,14 +115,11 @@ class KalmanWrenchFilter(WrenchFilter):
 
     # -- model -------------------------------------------------------------------------------
     def _axis_model(self, dt_s: float, axis: int) -> tuple[np.ndarray, np.ndarray]:
-        q = self.q[axis]
-        if self._n == 1:
-            return np.eye(1), np.array([[q * dt_s]])
-        A = np.array([[1.0, dt_s], [0.0, 1.0]])
-        Q = q * np.array([[dt_s**3 / 3.0, dt_s**2 / 2.0], [dt_s**2 / 2.0, dt_s]])
-        return A, Q
+        A, Q_unit = _discrete_model(self._n, dt_s)
+        return A, self.q[axis] * Q_unit
 
     def _grouped_model(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """F and Q of the grouped state (w_0..5, then each derivative for the six axes)."""
         nx = 6 * self._n
         A, Q = np.eye(nx), np.zeros((nx, nx))
         for axis in range(6):
@@ -129,7 +131,8 @@ class KalmanWrenchFilter(WrenchFilter):
 
     @property
     def estimate_std(self) -> np.ndarray:
-        """Steady-state std of the estimate's error per axis [N, Nm] (from the model)."""
+        """Steady-state std of the estimate's error per axis [N, Nm], if the wrench moves as
+        the model assumes (on a constant wrench the error is smaller)."""
         return np.sqrt(self._p_post[:, 0, 0])
 
     def step_response(self, n_samples: int) -> np.ndarray:
@@ -186,18 +189,13 @@ class KalmanWrenchFilter(WrenchFilter):
 
     def _step_exact_from_steady(self, z: np.ndarray, dt_s: float) -> None:
         """One exact predict/update at an irregular step, from the steady-state covariance."""
-        P, q, s = self._p_post, self.q, self._state
-        if self._n == 1:
-            prior = P[:, 0, 0] + q * dt_s
-            k1 = prior / (prior + self.r)
-            s[:6] += k1 * (z - s[:6])
-            return
-        p11, p12, p22 = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]
-        m11 = p11 + 2.0 * dt_s * p12 + dt_s**2 * p22 + q * dt_s**3 / 3.0
-        m12 = p12 + dt_s * p22 + q * dt_s**2 / 2.0
-        innovation = z - (s[:6] + dt_s * s[6:])
-        s[:6] += dt_s * s[6:] + m11 / (m11 + self.r) * innovation
-        s[6:] += m12 / (m11 + self.r) * innovation
+        A, Q_unit = _discrete_model(self._n, dt_s)
+        prior = A @ self._p_post @ A.T + self.q[:, None, None] * Q_unit  # (6, n, n)
+        gain = prior[:, :, 0] / (prior[:, 0, 0] + self.r)[:, None]  # (6, n)
+        per_axis = self._state.reshape(self._n, 6).T  # (6, n) copy of the grouped state
+        predicted = per_axis @ A.T
+        innovation = z - predicted[:, 0]
+        self._state[:] = (predicted + gain * innovation[:, None]).T.reshape(-1)
 
     def _run_regular(self, samples: np.ndarray) -> np.ndarray:
         out = np.empty_like(samples)
@@ -218,31 +216,35 @@ class KalmanWrenchFilter(WrenchFilter):
         return out
 
     def _lti_block(self, z: np.ndarray) -> np.ndarray:
-        """The steady-state recursion over a block, per axis with ``lfilter`` (exact)."""
+        """The steady-state recursion over a block, per axis with ``lfilter`` (exact).
+
+        Per axis ``s_k = Phi s_(k-1) + gamma z_k`` is, for each state component c, a transfer
+        function (``ss2tf`` with A = Phi, B = gamma, C = e_c Phi, D = e_c gamma); the state
+        before the block enters as the ``lfilter`` initial condition that reproduces its free
+        response ``y_k = e_c Phi^(k+1) s``: ``zi_k = y_k + sum_(i=1..k) a_i y_(k-i)``.
+        """
         out = np.empty_like(z)
-        s = self._state
+        n, s = self._n, self._state
         for axis in range(6):
-            g = self.gain[axis]
-            if self._n == 1:
-                a = 1.0 - g[0]
-                y, _ = signal.lfilter([g[0]], [1.0, -a], z[:, axis], zi=[a * s[axis]])
-                out[:, axis] = y
-                s[axis] = y[-1]
-                continue
-            Phi = self._phi[np.ix_([axis, axis + 6], [axis, axis + 6])]
-            gamma = np.array([g[0], g[1]])
-            a = [1.0, -(Phi[0, 0] + Phi[1, 1]), Phi[0, 0] * Phi[1, 1] - Phi[0, 1] * Phi[1, 0]]
-            s_prev = np.array([s[axis], s[axis + 6]])
-            free1 = Phi @ s_prev
-            free2 = Phi @ free1
-            b_w = [gamma[0], Phi[0, 1] * gamma[1] - Phi[1, 1] * gamma[0]]
-            b_rate = [gamma[1], Phi[1, 0] * gamma[0] - Phi[0, 0] * gamma[1]]
-            w, _ = signal.lfilter(b_w, a, z[:, axis], zi=[free1[0], free2[0] + a[1] * free1[0]])
-            rate, _ = signal.lfilter(
-                b_rate, a, z[:, axis], zi=[free1[1], free2[1] + a[1] * free1[1]]
-            )
-            out[:, axis] = w
-            s[axis], s[axis + 6] = w[-1], rate[-1]
+            idx = [axis + 6 * i for i in range(n)]
+            Phi = self._phi[np.ix_(idx, idx)]
+            gamma = self.gain[axis]
+            s_prev = s[idx]
+            free = np.empty((n, n))  # free[k] = Phi^(k+1) s_prev
+            x = s_prev
+            for k in range(n):
+                x = Phi @ x
+                free[k] = x
+            for c in range(n):
+                b, a = signal.ss2tf(Phi, gamma[:, None], Phi[c : c + 1], gamma[c : c + 1])
+                b, a = np.atleast_1d(np.squeeze(b)), np.atleast_1d(np.squeeze(a))
+                y_free = free[:, c]
+                zi = [y_free[k] + sum(a[i] * y_free[k - i] for i in range(1, k + 1))
+                      for k in range(n)]
+                y, _ = signal.lfilter(b, a, z[:, axis], zi=zi)
+                if c == 0:
+                    out[:, axis] = y
+                s[idx[c]] = y[-1]
         return out
 
     @classmethod
@@ -259,3 +261,19 @@ class KalmanWrenchFilter(WrenchFilter):
         residual = signal.detrend(samples, axis=0)
         std = np.maximum(residual.std(axis=0, ddof=1), 1e-9)
         return cls(measurement_std=std, **kwargs)
+
+
+def _discrete_model(n: int, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per-axis transition A and unit-density process noise Q of an n-th order integrator
+    chain whose last state is driven by white noise (exact discretisation)."""
+    A = np.eye(n)
+    Q = np.empty((n, n))
+    for i in range(n):
+        for j in range(i + 1, n):
+            A[i, j] = dt_s ** (j - i) / math.factorial(j - i)
+        for j in range(n):
+            power = 2 * n - 1 - i - j
+            Q[i, j] = dt_s**power / (
+                power * math.factorial(n - 1 - i) * math.factorial(n - 1 - j)
+            )
+    return A, Q

@@ -1,0 +1,25 @@
+"""Argument checks both robots apply before a command reaches the arm."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from ..exceptions import ConfigurationError
+
+
+def checked_joint_vector(value: npt.ArrayLike, name: str) -> np.ndarray:
+    """``value`` as a (6,) float array, or a ConfigurationError if it is not 6 finite numbers."""
+    v = np.asarray(value, dtype=float)
+    # A NaN or inf anywhere makes the sum non-finite: one reduction instead of two.
+    if v.shape != (6,) or not math.isfinite(v.sum()):
+        raise ConfigurationError(f"{name} must be 6 finite numbers, got {value!r}")
+    return v
+
+
+def check_in_range(value: float, name: str, upper: float) -> None:
+    """ConfigurationError unless ``0 < value <= upper``."""
+    if not (isinstance(value, int | float) and math.isfinite(value) and 0.0 < value <= upper):
+        raise ConfigurationError(f"{name} must be in (0, {upper}], got {value!r}")

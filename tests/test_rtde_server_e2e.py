@@ -1,0 +1,113 @@
+"""End to end: ``qpctrl run TASK --robot 127.0.0.1`` against ``qpctrl sim-server TASK``.
+
+Each task runs twice on the same simulated UR5e (seed, latency, noise and disturbances from the
+task file): in-process, where the runner steps the simulator itself, and through the real-arm
+path (URRobot -> unmodified ur_rtde -> TCP -> emulator, disturbances timed from the client's
+first speedJ). The figures differ for known reasons only:
+
+- latency: over RTDE a speedJ sent in a cycle is read by the emulated script at its next tick
+  (up to one more 2 ms period) and the state the client reads is up to one period old, so the
+  loop sees 1-2 cycles more delay than the in-process run's fixed 2-cycle latency;
+- real-time pacing: the client's ``waitPeriod`` and the server's 2 ms ticks run on the wall
+  clock of a shared machine, so some cycles see a repeated or skipped state.
+
+Tolerances: no limit violation and no QP failure on either path (the limits must hold whatever
+the pacing); circle tracking RMS within 0.6 mm and max within 2 mm of the in-process run (about
+the path covered in two periods at the circle's 0.16 m/s); the hold task's compliant deflection
+under its 15 N push within 10 % of the in-process run.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from qpctrl.rtde_server import SimServerProcess
+
+pytest.importorskip("rtde_control")
+
+TASKS = Path(__file__).resolve().parents[1] / "tasks"
+DURATION_S = 10.0
+RMS_TOLERANCE_MM = 0.6
+MAX_TOLERANCE_MM = 2.0
+DEFLECTION_RTOL = 0.10
+
+
+def _run(task: str, tmp: Path, *extra: str) -> dict[str, Any]:
+    log = tmp / "run.csv"
+    out = subprocess.run(
+        [sys.executable, "-m", "qpctrl.cli.main", "run", str(TASKS / task), "--duration",
+         str(DURATION_S), "--json", "--log", str(log), *extra],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert out.stdout.strip(), out.stderr
+    result: dict[str, Any] = json.loads(out.stdout)
+    result["_returncode"] = out.returncode
+    result["_log"] = np.genfromtxt(log, delimiter=",", names=True)
+    return result
+
+
+def _over_rtde(task: str, tmp: Path) -> dict[str, Any]:
+    with SimServerProcess([str(TASKS / task), "--rt-priority", "10"], tmp / "server.log") as srv:
+        result = _run(task, tmp, "--robot", "127.0.0.1")
+        result["_server_log"] = srv.log()
+    return result
+
+
+@pytest.fixture(scope="module")
+def circle(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], dict[str, Any]]:
+    sim = _run("circle.toml", tmp_path_factory.mktemp("circle_sim"))
+    return sim, _over_rtde("circle.toml", tmp_path_factory.mktemp("circle_rtde"))
+
+
+@pytest.fixture(scope="module")
+def hold(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], dict[str, Any]]:
+    sim = _run("hold.toml", tmp_path_factory.mktemp("hold_sim"))
+    return sim, _over_rtde("hold.toml", tmp_path_factory.mktemp("hold_rtde"))
+
+
+def _check_complete(run: dict[str, Any]) -> None:
+    assert run["_returncode"] == 0, (run["stop_reason"], run.get("_server_log", ""))
+    assert run["stop_reason"] is None
+    assert run["cycles"] >= DURATION_S / 0.002 - 10
+    assert run["limit_violations"] == {"velocity": 0, "acceleration": 0, "position": 0}
+    assert run["qp_failures"] == 0
+
+
+@pytest.mark.slow
+def test_circle_over_rtde_tracks_like_the_in_process_simulator(
+    circle: tuple[dict[str, Any], dict[str, Any]],
+) -> None:
+    sim, rtde = circle
+    _check_complete(sim)
+    _check_complete(rtde)
+    assert rtde["tracking_mm"]["rms"] == pytest.approx(sim["tracking_mm"]["rms"],
+                                                       abs=RMS_TOLERANCE_MM)
+    assert rtde["tracking_mm"]["max"] == pytest.approx(sim["tracking_mm"]["max"],
+                                                       abs=MAX_TOLERANCE_MM)
+    assert rtde["aspect_ratio"] == pytest.approx(sim["aspect_ratio"], abs=0.01)
+
+
+@pytest.mark.slow
+def test_pushed_arm_gives_way_over_rtde_as_in_process(
+    hold: tuple[dict[str, Any], dict[str, Any]],
+) -> None:
+    sim, rtde = hold
+    _check_complete(sim)
+    _check_complete(rtde)
+    deflections = []
+    for run in (sim, rtde):
+        log = run["_log"]
+        dx = log["actual_TCP_pose_0"] - log["actual_TCP_pose_0"][0]
+        push = (log["timestamp"] - log["timestamp"][0] > 1.5) & (
+            log["timestamp"] - log["timestamp"][0] < 3.5)
+        assert np.max(log["actual_TCP_force_0"][push]) == pytest.approx(15.0, abs=2.0)
+        deflections.append(float(np.max(dx[push])))
+    assert deflections[0] > 0.03  # 15 N on a 300 N/m admittance: up to 50 mm
+    assert deflections[1] == pytest.approx(deflections[0], rel=DEFLECTION_RTOL)
