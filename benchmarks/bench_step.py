@@ -14,6 +14,7 @@ Run: python benchmarks/bench_step.py [--steps 5000] [--warmup 500]
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from collections.abc import Callable
 
@@ -37,19 +38,25 @@ StepFn = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 
 
 class Circle:
+    """The shared target. Plain-float trigonometry (math, not numpy scalars): the reference
+    itself should cost every peer as little as possible, ~1 µs less per step than numpy."""
+
     def __init__(self) -> None:
         model = RobotModel()
         model.update(Q_HOME)
         self.R = model.T_base_tcp.rotation.copy()
         self.center = model.T_base_tcp.translation - np.array([RADIUS_M, 0.0, 0.0])
+        self._cx, self._cy, self._cz = self.center.tolist()
 
     def position(self, t_s: float) -> np.ndarray:
-        c, s = np.cos(OMEGA_RAD_S * t_s), np.sin(OMEGA_RAD_S * t_s)
-        return self.center + RADIUS_M * np.array([c, s, 0.0])
+        c, s = math.cos(OMEGA_RAD_S * t_s), math.sin(OMEGA_RAD_S * t_s)
+        return np.array([self._cx + RADIUS_M * c, self._cy + RADIUS_M * s, self._cz])
 
-    def twist(self, t_s: float) -> np.ndarray:
-        c, s = np.cos(OMEGA_RAD_S * t_s), np.sin(OMEGA_RAD_S * t_s)
-        return np.array([-s * RADIUS_M * OMEGA_RAD_S, c * RADIUS_M * OMEGA_RAD_S, 0, 0, 0, 0])
+    def position_and_twist(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        c, s = math.cos(OMEGA_RAD_S * t_s), math.sin(OMEGA_RAD_S * t_s)
+        v = RADIUS_M * OMEGA_RAD_S
+        return (np.array([self._cx + RADIUS_M * c, self._cy + RADIUS_M * s, self._cz]),
+                np.array([-s * v, c * v, 0.0, 0.0, 0.0, 0.0]))
 
 
 CIRCLE = Circle()
@@ -65,8 +72,8 @@ def make_qpctrl(solver: str = "proxsuite") -> StepFn:
     T_target = pin.SE3(CIRCLE.R, CIRCLE.position(0.0))
 
     def step(t_s: float, q: np.ndarray, qd_prev: np.ndarray) -> np.ndarray:
-        T_target.translation = CIRCLE.position(t_s)
-        frame.set_target(T_target, CIRCLE.twist(t_s))
+        T_target.translation, twist = CIRCLE.position_and_twist(t_s)
+        frame.set_target(T_target, twist)
         result = ctrl.step(q, qd_prev)
         if result.status != SolveStatus.SOLVED:
             raise RuntimeError(f"qpctrl status {result.status.name}")

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from .costs import Cost
+from .costs import Cost, DampingCost, PostureCost, ResidualCost
 from .exceptions import ConfigurationError
 from .limits import JointBox, Limit
 from .model import RobotModel
@@ -83,12 +83,52 @@ class VelocityController:
         self.dt_s = float(dt_s)
         self.solver: BoxQPSolver = make_solver(solver) if isinstance(solver, str) else solver
         self._box = JointBox(self.limits)
-        self.H = np.zeros((6, 6))
-        self._H_flat = self.H.reshape(36)  # a view, for the finiteness check
-        self.g = np.zeros(6)
+        # H (6x6, C-contiguous) and g share one buffer so one dot product checks both.
+        self._Hg = np.zeros(42)
+        self.H = self._Hg[:36].reshape(6, 6)
+        self.g = self._Hg[36:]
+        self._H_diag = self._Hg[:36:7]  # a view: the diagonal of H
+        self._g_neg = np.zeros(6)
         self.lower_rad_s = self._box.lower
         self.upper_rad_s = self._box.upper
         self.qd_rad_s = np.zeros(6)
+        self._plan_costs()
+
+    def _plan_costs(self) -> None:
+        """Split the costs into the per-cycle fast path and the generic ``accumulate`` rest.
+
+        Fast path (same sums as ``accumulate``, fewer numpy calls): the first
+        :class:`ResidualCost` (e.g. the :class:`FrameCost`) writes ``H`` and ``g`` instead of
+        adding to zeros; every :class:`DampingCost` and the first :class:`PostureCost` add
+        their constant Hessian diagonals as one precomputed sum (their weights are read here);
+        the posture gradient is combined in the same pass. Subclasses that override
+        ``accumulate`` stay on the generic path.
+        """
+        self._planned_costs = list(self.costs)  # step() re-plans if self.costs changes
+        lead: ResidualCost | None = None
+        posture: PostureCost | None = None
+        diagonal = np.zeros(6)
+        has_diagonal = False
+        others: list[Cost] = []
+        for cost in self.costs:
+            method = type(cost).accumulate
+            if lead is None and isinstance(cost, ResidualCost) and (
+                method is ResidualCost.accumulate
+            ):
+                lead = cost
+            elif posture is None and isinstance(cost, PostureCost) and (
+                method is PostureCost.accumulate
+            ):
+                posture = cost
+                diagonal += cost.weight
+                has_diagonal = True
+            elif isinstance(cost, DampingCost) and method is DampingCost.accumulate:
+                diagonal += cost.weight
+                has_diagonal = True
+            else:
+                others.append(cost)
+        # One tuple: step() unpacks it with a single attribute lookup.
+        self._plan = (lead, posture, diagonal if has_diagonal else None, others)
 
     def reset(self) -> None:
         """Forget the solver's warm start."""
@@ -112,32 +152,52 @@ class VelocityController:
             )
         # One reduction for both inputs: a NaN or inf in either makes q . qd_prev non-finite
         # (inf * 0 is NaN), so a single dot product checks all twelve numbers.
-        if not isfinite(np.dot(q, qd_prev)):
+        if not isfinite(q.dot(qd_prev)):
             return self._invalid_input(qd_prev)
         model, H, g, dt_s = self.model, self.H, self.g, self.dt_s
-        model.update(q)
-        H.fill(0.0)
-        g.fill(0.0)
-        for cost in self.costs:
+        model._update_unchecked(q)
+        if self.costs != self._planned_costs:  # identity comparisons: ~0.1 µs
+            self._plan_costs()
+        # H and g: the sum of every cost, with fewer numpy calls than one accumulate() per
+        # cost (see _plan_costs).
+        lead, posture, diagonal, others = self._plan
+        g_neg, H_diag = self._g_neg, self._H_diag
+        if lead is not None:
+            mu = lead._write(H, g_neg, model, dt_s)  # H = J^T W J, g_neg = J^T W v*
+        else:
+            H.fill(0.0)
+            g_neg.fill(0.0)
+            mu = 0.0
+        if diagonal is not None:
+            np.add(H_diag, diagonal, out=H_diag)
+        if mu != 0.0:
+            H_diag += mu
+        if posture is not None:
+            posture._gradient_minus(g, g_neg, model, dt_s)
+        else:
+            np.negative(g_neg, out=g)
+        for cost in others:
             cost.accumulate(H, g, model, dt_s)
         self._box(q, qd_prev, dt_s)
         lower, upper, qd = self.lower_rad_s, self.upper_rad_s, self.qd_rad_s
         # A NaN or inf from any cost must not reach the solver: ProxSuite spends ~1 s on a NaN
         # Hessian before giving up. One reduction over H and g checks all 42 numbers.
-        solved = (
-            isfinite(np.dot(self._H_flat, self._H_flat) + np.dot(g, g))
+        Hg = self._Hg
+        if (
+            isfinite(Hg.dot(Hg))
             and self.solver.solve(H, g, lower, upper, qd)
-            and isfinite(np.dot(qd, qd))
-        )
-        status = SolveStatus.SOLVED if solved else SolveStatus.FALLBACK
-        if status == SolveStatus.SOLVED:
+            and isfinite(qd.dot(qd))
+        ):
             # Solvers meet the box only to their tolerance; the command must meet it exactly.
             np.maximum(qd, lower, out=qd)
             np.minimum(qd, upper, out=qd)
-        else:
-            self.solver.reset()
-            self._fallback(qd)
-        return ControlStep(qd.copy(), status, lower.copy(), upper.copy())
+            # tuple.__new__ skips the NamedTuple's generated __new__ (~0.1 µs per cycle).
+            return tuple.__new__(
+                ControlStep, (qd.copy(), SolveStatus.SOLVED, lower.copy(), upper.copy())
+            )
+        self.solver.reset()
+        self._fallback(qd)
+        return ControlStep(qd.copy(), SolveStatus.FALLBACK, lower.copy(), upper.copy())
 
     def _fallback(self, qd_out: np.ndarray) -> None:
         """Decelerate toward zero as fast as the box allows: ``clip(0, lower, upper)``."""

@@ -21,6 +21,11 @@ JOINT_NAMES = (
 )
 
 
+# Bound once: the per-cycle update skips two module attribute lookups.
+_compute_frame_jacobian = pin.computeFrameJacobian
+_LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
+
+
 def default_urdf_path() -> Path:
     """Path of the UR5e URDF shipped inside the package."""
     return Path(str(resources.files("qpctrl") / "urdf" / "ur5e.urdf"))
@@ -94,11 +99,15 @@ class RobotModel:
         q = np.asarray(q_rad, dtype=float)
         if q.shape != (6,):
             raise ConfigurationError(f"q has 6 joint positions [rad], got shape {q.shape}")
-        self.q_rad[:] = q
+        self._update_unchecked(q)
+
+    def _update_unchecked(self, q_rad: np.ndarray) -> None:
+        """:meth:`update` for a float64 array of shape (6,) the caller has already checked."""
+        self.q_rad[:] = q_rad
         # One Pinocchio call per cycle: computeFrameJacobian runs the forward kinematics and
         # also updates data.oMf of this frame (checked against DH in tests/test_model.py).
-        self.J_tcp_base[:] = pin.computeFrameJacobian(
-            self.model, self.data, self.q_rad, self.tcp_frame_id, pin.LOCAL_WORLD_ALIGNED
+        self.J_tcp_base[:] = _compute_frame_jacobian(
+            self.model, self.data, self.q_rad, self.tcp_frame_id, _LOCAL_WORLD_ALIGNED
         )
 
     def frame_placement(self, q_rad: npt.ArrayLike, frame: str) -> pin.SE3:

@@ -28,7 +28,9 @@ def pose_vector_from_se3(transform: pin.SE3, out: np.ndarray | None = None) -> n
     return out
 
 
-def rotate_wrench(rotation: np.ndarray, wrench: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+def rotate_wrench(
+    rotation: np.ndarray, wrench: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
     """Re-express a wrench ``(fx, fy, fz, tx, ty, tz)`` in another orientation (same point).
 
     ``rotation`` maps the wrench's current frame into the target frame, e.g. ``R_tool_base``

@@ -152,3 +152,26 @@ def test_tool_frame_twist_matches_the_target_motion_under_a_rotating_reference()
     finite_difference = (target(h) - target(-h)) / (2 * h)
     _, twist = adm.apply(pin.SE3(R0, p0), np.concatenate([velocity, omega]))
     np.testing.assert_allclose(twist[:3], finite_difference, atol=1e-7)
+
+
+def test_late_and_repeated_states_step_exactly_without_rediscretising() -> None:
+    """Over RTDE a state can come 0, 2 or 3 periods after the last one: one update over k
+    periods equals k updates of one period (the discretisation is exact), a non-positive or
+    non-finite step holds the state, and none of these computes a matrix exponential in the loop.
+    """
+    wrench = np.array([10.0, -5.0, 3.0, 0.0, 0.0, 0.0])
+    R = np.eye(3)
+    one, late = Admittance(), Admittance()
+    for _ in range(3):
+        one.update(wrench, R, 0.002)
+    late.update(wrench, R, 0.006)
+    np.testing.assert_allclose(late.offset.translation_m, one.offset.translation_m, atol=1e-12)
+    np.testing.assert_allclose(late.offset.twist, one.offset.twist, atol=1e-12)
+    cached = len(late._stacked_by_step)
+    held = late.offset.translation_m.copy()
+    for dt in (0.0, -0.002, float("nan"), float("inf")):
+        late.update(wrench, R, dt)
+        np.testing.assert_array_equal(late.offset.translation_m, held)
+    for dt in (0.004, 0.002 * (1 + 1e-5), 0.016):
+        late.update(wrench, R, dt)
+    assert len(late._stacked_by_step) == cached + 1  # only the exact zero step was new

@@ -58,6 +58,24 @@ class ResidualCost(Cost):
     def compute(self, model: RobotModel, dt_s: float) -> float:
         """Fill ``jacobian`` and ``desired`` [per cycle]; return the damping ``mu`` to add."""
 
+    def _write(self, H: np.ndarray, g_neg: np.ndarray, model: RobotModel, dt_s: float) -> float:
+        """Overwrite ``H`` with ``J^T W J`` and ``g_neg`` with ``J^T W v*``; return ``mu``.
+
+        The controller's fast path for its first residual cost: no zero fill and no
+        accumulation buffer (the same products as :meth:`accumulate`).
+        """
+        mu = self.compute(model, dt_s)
+        if self._unit_weight:
+            J, v = self.jacobian, self.desired
+        else:
+            J, v = self._jacobian_w, self._desired_w
+            np.multiply(self.jacobian, self._sqrt_weight_col, out=J)
+            np.multiply(self.desired, self._sqrt_weight, out=v)
+        J_T = J.T
+        J_T.dot(J, out=H)
+        J_T.dot(v, out=g_neg)
+        return mu
+
     def accumulate(self, H: np.ndarray, g: np.ndarray, model: RobotModel, dt_s: float) -> None:
         """Add ``J^T W J + mu I`` to ``H`` and ``-J^T W v*`` to ``g``."""
         mu = self.compute(model, dt_s)

@@ -15,6 +15,8 @@ class DampingCost(Cost):
 
     Args:
         weight: Weight per joint or one for all [1/(rad/s)^2], > 0 keeps ``H`` positive definite.
+            Read when a controller plans its costs (at construction, or when its cost list
+            changes): it adds this diagonal once per cycle together with the others.
     """
 
     def __init__(self, weight: float | npt.ArrayLike = 1e-6) -> None:

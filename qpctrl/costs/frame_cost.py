@@ -10,6 +10,8 @@ from ..exceptions import ConfigurationError
 from ..model import RobotModel
 from .cost import ResidualCost
 
+_log3 = pin.log3  # bound once for the per-cycle compute()
+
 
 def _axis_weights(value: float | npt.ArrayLike, name: str) -> np.ndarray:
     w = np.broadcast_to(np.asarray(value, dtype=float), (3,)).copy()
@@ -71,10 +73,16 @@ class FrameCost(ResidualCost):
         self.error_base = np.zeros(6)
         self._e_lin = self.error_base[:3]
         self._e_ang = self.error_base[3:]
-        self._p_target = np.zeros(3)
-        self._R_target = np.eye(3)
+        # The target's homogeneous matrix, copied in one call; p* and R* are views of it.
+        self._T_target = np.eye(4)
+        self._p_target = self._T_target[:3, 3]
+        self._R_target = self._T_target[:3, :3]
         self._R_err = np.zeros((3, 3))
         self._weighted_error = np.zeros(6)
+        # gain / dt as an array (a ufunc is faster with an array operand than with a Python
+        # float), refreshed when either changes.
+        self._k = np.zeros(6)
+        self._k_gain = self._k_dt_s = 0.0
 
     def set_target(
         self, T_base_target: pin.SE3, twist_target_base: npt.ArrayLike | None = None
@@ -82,8 +90,7 @@ class FrameCost(ResidualCost):
         """Set the target pose and its feed-forward twist ``(v, omega)`` [m/s, rad/s] in base."""
         self.T_base_target = T_base_target
         # Copy into preallocated arrays: the caller may mutate or reuse its objects.
-        self._p_target[:] = T_base_target.translation
-        self._R_target[:] = T_base_target.rotation
+        self._T_target[:] = T_base_target.homogeneous
         if twist_target_base is None:
             self.twist_target_base.fill(0.0)
         else:
@@ -95,13 +102,21 @@ class FrameCost(ResidualCost):
             raise ConfigurationError("FrameCost has no target: call set_target() first")
         e = self.error_base
         np.subtract(self._p_target, model.p_base_tcp, out=self._e_lin)
-        np.dot(self._R_target, model.R_base_tcp.T, out=self._R_err)
-        self._e_ang[:] = pin.log3(self._R_err)
-        np.multiply(e, self.gain / dt_s, out=self.desired)
-        self.desired += self.twist_target_base
+        self._R_target.dot(model.R_base_tcp.T, out=self._R_err)
+        self._e_ang[:] = _log3(self._R_err)
+        gain = self.gain
+        if gain != self._k_gain or dt_s != self._k_dt_s:
+            self._k.fill(gain / dt_s)
+            self._k_gain, self._k_dt_s = gain, dt_s
+        desired = self.desired
+        np.multiply(e, self._k, out=desired)
+        np.add(desired, self.twist_target_base, out=desired)
         self.jacobian = model.J_tcp_base  # read only: no copy needed
         if self.lm_damping == 0.0:
             return 0.0
-        np.multiply(e, self.weight, out=self._weighted_error)
-        gain = self.gain
-        return self.lm_damping * gain * gain * float(np.dot(self._weighted_error, e))
+        if self._unit_weight:
+            error_sq = float(e.dot(e))
+        else:
+            np.multiply(e, self.weight, out=self._weighted_error)
+            error_sq = float(self._weighted_error.dot(e))
+        return self.lm_damping * gain * gain * error_sq

@@ -15,6 +15,8 @@ class PostureCost(Cost):
 
     Args:
         weight: Weight per joint or one for all [1/(rad/s)^2]; multiplies the squared residual.
+            Read when a controller plans its costs (at construction, or when its cost list
+            changes): it adds this diagonal once per cycle together with the others.
         q_target_rad: Reference configuration [rad]; the first configuration seen by default.
         gain: Fraction of the posture error corrected per cycle [-], in [0, 1].
     """
@@ -58,3 +60,20 @@ class PostureCost(Cost):
         np.subtract(model.q_rad, self.q_target_rad, out=self._tmp)
         self._tmp *= self._factor
         g += self._tmp
+
+    def _gradient_minus(
+        self, g_out: np.ndarray, g_neg: np.ndarray, model: RobotModel, dt_s: float
+    ) -> None:
+        """The controller's fast path: ``g_out = w gain (q - q*) / dt - g_neg``.
+
+        The Hessian ``diag(w)`` is added by the controller with the other constant diagonals.
+        """
+        if not self._has_target:
+            self.set_target(model.q_rad)
+        if dt_s != self._factor_dt_s:
+            self._factor = self.weight * (self.gain / dt_s)
+            self._factor_dt_s = dt_s
+        tmp = self._tmp
+        np.subtract(model.q_rad, self.q_target_rad, out=tmp)
+        np.multiply(tmp, self._factor, out=tmp)
+        np.subtract(tmp, g_neg, out=g_out)

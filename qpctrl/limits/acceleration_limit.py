@@ -27,8 +27,9 @@ class AccelerationLimit(Limit):
         self.a_max_rad_s2 = np.broadcast_to(np.asarray(a_max_rad_s2, dtype=float), (6,)).copy()
         if not np.all(np.isfinite(self.a_max_rad_s2)) or np.any(self.a_max_rad_s2 <= 0.0):
             raise ConfigurationError(f"a_max_rad_s2 must be finite and > 0, got {a_max_rad_s2!r}")
-        self._step = np.zeros(6)
-        self._step_dt_s = 0.0
+        #: ``a_max dt`` [rad/s] for the period ``step_dt_s`` [s] (see :meth:`prepare`).
+        self.step_rad_s = np.zeros(6)
+        self.step_dt_s = 0.0
 
     def bounds(
         self,
@@ -39,8 +40,12 @@ class AccelerationLimit(Limit):
         upper_out: np.ndarray,
     ) -> None:
         """Write ``qd_prev -+ a_max dt`` [rad/s]."""
-        if dt_s != self._step_dt_s:
-            np.multiply(self.a_max_rad_s2, dt_s, out=self._step)
-            self._step_dt_s = dt_s
-        np.subtract(qd_prev_rad_s, self._step, out=lower_out)
-        np.add(qd_prev_rad_s, self._step, out=upper_out)
+        if dt_s != self.step_dt_s:
+            self.prepare(dt_s)
+        np.subtract(qd_prev_rad_s, self.step_rad_s, out=lower_out)
+        np.add(qd_prev_rad_s, self.step_rad_s, out=upper_out)
+
+    def prepare(self, dt_s: float) -> None:
+        """Compute the per-cycle change ``a_max dt`` [rad/s] for the control period ``dt_s``."""
+        np.multiply(self.a_max_rad_s2, dt_s, out=self.step_rad_s)
+        self.step_dt_s = dt_s

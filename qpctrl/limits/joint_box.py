@@ -8,6 +8,7 @@ import numpy as np
 
 from ..exceptions import ConfigurationError
 from .limit import Limit
+from .shortcut import AccelerationWindowShortcut
 
 
 class JointBox:
@@ -26,10 +27,16 @@ class JointBox:
         self._w_lower, self._w_upper = self._window[0], self._window[1]
         # Limits that declare ``ordered = True`` never return lower > upper: skip the check.
         self._plan = [(limit.bounds, limit.ordered) for limit in self.limits]
+        # The standard set's common case (only the acceleration window binds) in a few
+        # operations; exactly the general rule's result (tests/test_limits.py).
+        self._shortcut = AccelerationWindowShortcut.build(self.limits)
 
     def __call__(self, q_rad: np.ndarray, qd_prev_rad_s: np.ndarray, dt_s: float) -> None:
         """Compute the combined box of this cycle into ``lower`` and ``upper``."""
         lower, upper = self.lower, self.upper
+        shortcut = self._shortcut
+        if shortcut is not None and shortcut(q_rad, qd_prev_rad_s, dt_s, self._box, lower, upper):
+            return
         if not self._plan:
             lower.fill(-np.inf)
             upper.fill(np.inf)
@@ -54,7 +61,7 @@ class JointBox:
             minimum(w_lower, upper, w_lower)
             maximum(w_upper, lower, w_upper)
             minimum(w_upper, upper, upper)
-            np.copyto(lower, w_lower)
+            lower[:] = w_lower
 
 
 def joint_box(

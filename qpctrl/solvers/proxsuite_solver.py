@@ -27,6 +27,8 @@ RHO = 1e-10
 MAX_ITER = 50
 MAX_ITER_IN = 20
 
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+
 
 class ProxsuiteBoxSolver:
     """ProxSuite ``proxqp.dense.QP(n, 0, 0, box_constraints=True)`` used every cycle.
@@ -57,9 +59,24 @@ class ProxsuiteBoxSolver:
         self.eps_rel = eps_rel
         self.eps_duality_gap_abs = eps_duality_gap_abs
         self.rho = rho
-        self._qp = self._make_qp()
+        # Iterations of a failed solve, kept across the reset that follows it.
+        self._failed_iterations: int | None = None
+        self._set_qp(self._make_qp())
+
+    @property
+    def iterations(self) -> int:
+        """Iterations of the last solve (0 before the first one)."""
+        if self._failed_iterations is not None:
+            return self._failed_iterations
+        return int(self._info.iter)
+
+    def _set_qp(self, qp: proxsuite.proxqp.dense.QP) -> None:
+        self._qp = qp
         self._initialised = False
-        self.iterations = 0
+        # Live views of the results (they keep the QP alive and follow every solve): reading
+        # them costs no binding call per cycle.
+        self._x = qp.results.x
+        self._info = qp.results.info
 
     def _make_qp(self) -> proxsuite.proxqp.dense.QP:
         qp = proxsuite.proxqp.dense.QP(self.n, 0, 0, True)
@@ -78,8 +95,7 @@ class ProxsuiteBoxSolver:
 
     def reset(self) -> None:
         """Start the next solve cold, from a freshly created QP."""
-        self._qp = self._make_qp()
-        self._initialised = False
+        self._set_qp(self._make_qp())
 
     def solve(
         self,
@@ -97,16 +113,17 @@ class ProxsuiteBoxSolver:
             else:
                 qp.init(H, g, None, None, None, None, None, lower, upper)
                 self._initialised = True
+                self._failed_iterations = None
             qp.solve()
         except (RuntimeError, ValueError):
             # ProxSuite raises on malformed input (e.g. NaN detected in checks); start over.
+            self._failed_iterations = self.iterations
             self.reset()
             return False
-        info = qp.results.info
-        self.iterations = info.iter
-        x_out[:] = qp.results.x
-        if info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+        x_out[:] = self._x
+        if self._info.status != _SOLVED:
             # A bad iterate must not seed the next cycle.
+            self._failed_iterations = int(self._info.iter)
             self.reset()
             return False
         return True

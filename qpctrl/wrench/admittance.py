@@ -71,7 +71,8 @@ class Admittance:
         frame: Orientation the model runs in: ``"base"`` or ``"tool"`` (TCP orientation).
         max_translation_m, max_rotation_rad: Bounds on the offset's norm [m], [rad].
         max_speed_m_s, max_angular_speed_rad_s: Bounds on the offset velocity's norm.
-        dt_s: Design step [s]; another step re-discretises exactly (cached for one step).
+        dt_s: Design step [s]; another step re-discretises exactly, cached per step to
+            0.1 % of the design step (the multiples 1..8 of it are ready from the start).
     """
 
     def __init__(
@@ -117,8 +118,13 @@ class Admittance:
         self.max_translation_m, self.max_rotation_rad = max_translation_m, max_rotation_rad
         self.max_speed_m_s, self.max_angular_speed_rad_s = max_speed_m_s, max_angular_speed_rad_s
         self.dt_s = float(dt_s)
-        self._stacked_nominal = self._stacked(self.dt_s)
-        self._stacked_dt = self._stacked_nominal
+        # Discretisations by step, keyed in units of 0.1 % of the design step. A late or
+        # repeated RTDE state gives a step of 0, 2x or 3x the period: a matrix exponential
+        # computed in the loop would cost more than the period, so those are made here.
+        self._stacked_by_step: dict[int, np.ndarray] = {
+            1000 * n: self._stacked(n * self.dt_s) for n in range(1, 9)
+        }
+        self._stacked_dt = self._stacked_by_step[1000]
         self._last_dt = self.dt_s
         # buffer [x (6); v (6); u (6)]: one matrix-vector product per cycle
         self._buffer = np.zeros(18)
@@ -142,6 +148,20 @@ class Admittance:
                 continue  # a rigid axis: its offset stays exactly zero
             rows, columns = [axis, axis + 6], [axis, axis + 6, axis + 12]
             stacked[np.ix_(rows, columns)] = np.hstack([Ad[axis], Bd[axis][:, np.newaxis]])
+        return stacked
+
+    def _stacked_for(self, dt_s: float) -> np.ndarray:
+        # timestamps carry round-off: within 0.1 % of the design step the matrices are exact
+        # enough, so steps are rounded to that grid and each grid point is computed once
+        # (a step <= 0, e.g. a repeated timestamp, holds the state: expm(0) = identity)
+        key = round(dt_s / self.dt_s * 1000.0) if 0.0 < dt_s < math.inf else 0
+        stacked = self._stacked_by_step.get(key)
+        if stacked is None:
+            if len(self._stacked_by_step) >= 512:  # an irregular offline log: stay bounded
+                kept = self._stacked_by_step.items()
+                self._stacked_by_step = {k: v for k, v in kept if k <= 8000}
+            stacked = self._stacked(key * self.dt_s / 1000.0)
+            self._stacked_by_step[key] = stacked
         return stacked
 
     def reset(self) -> None:
@@ -171,10 +191,8 @@ class Admittance:
             u[:] = 0.0
         u *= self.selection
         if dt_s != self._last_dt:
-            # timestamps carry round-off: within 0.1 % the design step's matrices are exact enough
             self._last_dt = dt_s
-            nominal = abs(dt_s - self.dt_s) <= 1e-3 * self.dt_s
-            self._stacked_dt = self._stacked_nominal if nominal else self._stacked(dt_s)
+            self._stacked_dt = self._stacked_for(dt_s)
         np.dot(self._stacked_dt, self._buffer, out=self._next)
         self._state[:] = self._next
         saturated = _bound_offset(self._x_lin, self._v_lin, self.max_translation_m)
