@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from types import TracebackType
 
 import numpy as np
+
+from .closing import ClosesOnExit
 
 
 def _vector(name: str) -> list[str]:
@@ -51,7 +52,7 @@ def log_columns(with_true_wrench: bool) -> tuple[str, ...]:
     return tuple(c for c in LOG_COLUMNS if not c.startswith("true_force_"))
 
 
-class CycleLog:
+class CycleLog(ClosesOnExit):
     """Incremental CSV writer of one row per control cycle.
 
     Args:
@@ -133,12 +134,3 @@ class CycleLog:
             finally:
                 os.close(self._fd)
                 self._fd = None
-
-    def __enter__(self) -> CycleLog:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()

@@ -13,12 +13,12 @@ tool geoms + scripted disturbances) at the TCP in base orientation, through
 from __future__ import annotations
 
 from pathlib import Path
-from types import TracebackType
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 
+from ..closing import ClosesOnExit
 from ..exceptions import ConfigurationError, RobotError
 from ..model import default_urdf_path
 from ..spatial import se3_from_pose_vector
@@ -38,7 +38,7 @@ SAFETY_STOP_DECEL_RAD_S2 = 40.0
 """Deceleration of a protective or emergency stop [rad/s^2]."""
 
 
-class SimulatedUR5e:
+class SimulatedUR5e(ClosesOnExit):
     """The simulated arm; implements :class:`qpctrl.robots.Robot` and the emulator's API."""
 
     real_time = False
@@ -286,14 +286,6 @@ class SimulatedUR5e:
             self._closed = True
             self._ctrl.stop(A_MAX_RAD_S2)
 
-    def __enter__(self) -> SimulatedUR5e:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

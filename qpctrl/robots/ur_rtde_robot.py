@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import contextlib
 import time
-from types import ModuleType, TracebackType
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 
+from ..closing import ClosesOnExit
 from ..exceptions import ConfigurationError, RobotConnectionError, RobotError, SafetyStopError
 from .command_checks import check_in_range, checked_joint_vector
 from .robot import RobotState
@@ -42,7 +43,7 @@ def _import_ur_rtde() -> tuple[ModuleType, ModuleType]:
     return rtde_control, rtde_receive
 
 
-class URRobot:
+class URRobot(ClosesOnExit):
     """A UR e-Series arm driven with speedJ over RTDE; implements :class:`qpctrl.robots.Robot`.
 
     Args:
@@ -273,12 +274,3 @@ class URRobot:
                     iface.disconnect()
         self._control = None
         self._receive = None
-
-    def __enter__(self) -> URRobot:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
