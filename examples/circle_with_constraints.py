@@ -57,7 +57,7 @@ class PushAfterStart:
 
 def build_controller(model: RobotModel) -> AdmittanceController:
     """qpctrl's circle controller: reference, admittance, filter, costs and limits."""
-    reference = CircleReference(radius_m=0.1, period_s=4.0, centre_m="start", plane="xy",
+    reference = CircleReference(radius_m=0.1, period_s=4.0, centre_m="through_start", plane="xy",
                                 ramp_s=2.0, path_following=PathFollowing())
     admittance = Admittance(mass=(6.0, 6.0, 6.0, 0.05, 0.05, 0.05), damping_ratio=1.0,
                             stiffness=(500.0, 500.0, 500.0, 20.0, 20.0, 20.0),
@@ -77,7 +77,7 @@ def build_controller(model: RobotModel) -> AdmittanceController:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--log", type=Path, default=Path("circle_with_constraints.csv"))
+    parser.add_argument("--log", type=Path, default=Path("logs/circle_with_constraints.csv"))
     parser.add_argument("--duration", type=float, default=10.0, help="run time [s]")
     args = parser.parse_args()
 

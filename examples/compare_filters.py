@@ -53,7 +53,7 @@ def record(log_path: Path, duration_s: float, seed: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=24.0, help="simulated time [s]")
-    parser.add_argument("--log", type=Path, default=Path("sim_wrench_log.csv"))
+    parser.add_argument("--log", type=Path, default=Path("logs/sim_wrench_log.csv"))
     parser.add_argument("--plot", type=Path, help="write the comparison figure (PNG)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
