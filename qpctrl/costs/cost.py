@@ -58,6 +58,15 @@ class ResidualCost(Cost):
     def compute(self, model: RobotModel, dt_s: float) -> float:
         """Fill ``jacobian`` and ``desired`` [per cycle]; return the damping ``mu`` to add."""
 
+    def _weighted(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(W^1/2 J, W^1/2 v*)`` of this cycle (the unweighted arrays for unit weights)."""
+        if self._unit_weight:
+            return self.jacobian, self.desired
+        J, v = self._jacobian_w, self._desired_w
+        np.multiply(self.jacobian, self._sqrt_weight_col, out=J)
+        np.multiply(self.desired, self._sqrt_weight, out=v)
+        return J, v
+
     def _write(self, H: np.ndarray, g_neg: np.ndarray, model: RobotModel, dt_s: float) -> float:
         """Overwrite ``H`` with ``J^T W J`` and ``g_neg`` with ``J^T W v*``; return ``mu``.
 
@@ -65,12 +74,7 @@ class ResidualCost(Cost):
         accumulation buffer (the same products as :meth:`accumulate`).
         """
         mu = self.compute(model, dt_s)
-        if self._unit_weight:
-            J, v = self.jacobian, self.desired
-        else:
-            J, v = self._jacobian_w, self._desired_w
-            np.multiply(self.jacobian, self._sqrt_weight_col, out=J)
-            np.multiply(self.desired, self._sqrt_weight, out=v)
+        J, v = self._weighted()
         J_T = J.T
         J_T.dot(J, out=H)
         J_T.dot(v, out=g_neg)
@@ -79,12 +83,7 @@ class ResidualCost(Cost):
     def accumulate(self, H: np.ndarray, g: np.ndarray, model: RobotModel, dt_s: float) -> None:
         """Add ``J^T W J + mu I`` to ``H`` and ``-J^T W v*`` to ``g``."""
         mu = self.compute(model, dt_s)
-        if self._unit_weight:
-            J, v = self.jacobian, self.desired
-        else:
-            J, v = self._jacobian_w, self._desired_w
-            np.multiply(self.jacobian, self._sqrt_weight_col, out=J)
-            np.multiply(self.desired, self._sqrt_weight, out=v)
+        J, v = self._weighted()
         np.dot(J.T, J, out=self._H_part)
         if mu != 0.0:
             self._H_part_diag += mu
