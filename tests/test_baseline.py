@@ -88,7 +88,10 @@ def test_baseline_static_deflection_follows_its_joint_space_law(tmp_path: Path) 
 
 
 def _baseline_run(tmp_path: Path, seconds: float, **baseline: Any) -> Any:
-    spec = parse_task(_document("circle.toml", **baseline), "circle-baseline")
+    document = _document("circle.toml", **baseline)
+    # the seed's geometry: the circle centred on the start pose (tasks/circle.toml starts on it)
+    document["reference"]["centre_m"] = "start"
+    spec = parse_task(document, "circle-baseline")
     return run_task(spec, "baseline", "sim", seconds, tmp_path / "c.csv", progress=False)
 
 
