@@ -140,6 +140,6 @@ class AdmittanceController:
             reference_pose_base=self._reference_pose.copy(),
             target_pose_base=self._target_pose.copy(),
             filtered_wrench_tcp_base=filtered.copy(),
-            qp_status=int(step.status.value) if hasattr(step.status, "value") else 0,
+            qp_status=int(step.status),
             fault=fault,
         )

@@ -1,6 +1,6 @@
 """The last check before the arm: nothing sent exceeds the joint limits, whatever came before.
 
-:class:`CommandGuard` clips every command into the box of CORE's
+:class:`CommandGuard` clips every command into the box of
 :func:`qpctrl.limits.joint_box` (through its preallocated evaluator ``JointBox``, the one the
 QP uses): velocity, acceleration relative to the last command sent, and position with braking
 distance. So a controller bug, a NaN or a failed solve cannot make the arm move faster,
@@ -49,7 +49,7 @@ class SafetyLimits:
     position_margin_rad: float = 0.0
 
     def build(self) -> list[Limit]:
-        """The CORE limits the box is made of."""
+        """The limits the box is made of (those of ``qpctrl.limits``)."""
         qd_max = np.broadcast_to(np.asarray(self.qd_max_rad_s, dtype=float), (6,)).copy()
         a_max = np.broadcast_to(np.asarray(self.a_max_rad_s2, dtype=float), (6,)).copy()
         if not (np.all(np.isfinite(qd_max)) and np.all(qd_max > 0)):

@@ -46,3 +46,17 @@ class EmulatedArm(Protocol):
     def zero_ft_sensor(self) -> None:
         """Re-zero the force/torque sensor on the current reading."""
         ...
+
+    @property
+    def target_q_rad(self) -> np.ndarray:
+        """The emulated controller's joint position target [rad] (RTDE ``target_q``)."""
+        ...
+
+    @property
+    def target_qd_rad_s(self) -> np.ndarray:
+        """The emulated controller's joint velocity target [rad/s] (RTDE ``target_qd``)."""
+        ...
+
+    def unlock_protective_stop(self) -> None:
+        """Clear a latched protective stop (dashboard ``unlock protective stop``)."""
+        ...

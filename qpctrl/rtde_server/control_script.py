@@ -253,9 +253,6 @@ class ControlScript:
             register += min(value, 32767) + 32768
         self._outputs.set_int(f"output_int_register_{2 + self._offset}", register)
 
-    def _at_rest(self, state: RobotState) -> bool:
-        """The stop is over: the controller's target is at rest (as stopj returns), or, for an
-        arm without a target, the measured speed is below ``AT_REST_RAD_S``."""
-        target_qd = getattr(self._arm, "target_qd_rad_s", None)
-        qd = state.qd_rad_s if target_qd is None else target_qd
-        return float(np.max(np.abs(qd))) < AT_REST_RAD_S
+    def _at_rest(self, _state: RobotState) -> bool:
+        """The stop is over: the controller's target is at rest (as stopj returns)."""
+        return float(np.max(np.abs(self._arm.target_qd_rad_s))) < AT_REST_RAD_S

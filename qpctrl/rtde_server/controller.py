@@ -43,7 +43,6 @@ class EmulatedController:
         self.state: RobotState = arm.read_state()
         self._target_qd_prev = np.zeros(6)
         self._target_qdd = np.zeros(6)
-        self._has_target = hasattr(arm, "target_q_rad") and hasattr(arm, "target_qd_rad_s")
         self._publish(0.0)
 
     def tick(self, execution_time_s: float) -> None:
@@ -59,14 +58,11 @@ class EmulatedController:
         self._publish(execution_time_s)
 
     def _publish(self, execution_time_s: float) -> None:
-        target = None
-        if self._has_target:
-            q_t = self.arm.target_q_rad  # type: ignore[attr-defined]
-            qd_t = self.arm.target_qd_rad_s  # type: ignore[attr-defined]
-            np.subtract(qd_t, self._target_qd_prev, out=self._target_qdd)
-            self._target_qdd /= self.dt_s
-            self._target_qd_prev[:] = qd_t
-            target = (q_t, qd_t, self._target_qdd)
+        q_t, qd_t = self.arm.target_q_rad, self.arm.target_qd_rad_s
+        np.subtract(qd_t, self._target_qd_prev, out=self._target_qdd)
+        self._target_qdd /= self.dt_s
+        self._target_qd_prev[:] = qd_t
+        target = (q_t, qd_t, self._target_qdd)
         self.outputs.update(self.state, target, int(self.script.runtime_state), execution_time_s)
 
     # --- events from the sessions ----------------------------------------------------------------
@@ -90,9 +86,6 @@ class EmulatedController:
             self.script.client_lost(self.state)
 
     def unlock_protective_stop(self) -> bool:
-        """Dashboard ``unlock protective stop``; False if the arm cannot be unlocked."""
-        unlock = getattr(self.arm, "unlock_protective_stop", None)
-        if unlock is None:
-            return False
-        unlock()
+        """Dashboard ``unlock protective stop``; True: the simulated arm unlocks at once."""
+        self.arm.unlock_protective_stop()
         return True
