@@ -127,8 +127,10 @@ def test_ctrl_c_stops_the_arm_and_keeps_the_log(tmp_path: Path) -> None:
         [sys.executable, "-m", "qpctrl.cli.main", "run", "tasks/circle.toml", "--duration", "60",
          "--log", str(log)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120.0
-    while time.monotonic() < deadline:  # wait until the arm is moving on the circle
-        if log.is_file() and log.stat().st_size > 600_000:
+    # wait until the arm is moving on the circle: ~650 bytes a row, so 1 MB is ~1500 cycles,
+    # comfortably past the 1000 solved cycles asserted below
+    while time.monotonic() < deadline:
+        if log.is_file() and log.stat().st_size > 1_000_000:
             break
         time.sleep(0.2)
     process.send_signal(signal.SIGINT)
