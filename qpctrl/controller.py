@@ -150,9 +150,10 @@ class VelocityController:
             raise ConfigurationError(
                 f"q and qd_prev need shape (6,), got {q.shape}, {qd_prev.shape}"
             )
-        # One reduction for both inputs: a NaN or inf in either makes q . qd_prev non-finite
-        # (inf * 0 is NaN), so a single dot product checks all twelve numbers.
-        if not isfinite(q.dot(qd_prev)):
+        # Two reductions check all twelve numbers: a NaN or inf in either input makes its
+        # squared norm non-finite. (Squares, not q . qd_prev: inf * 0 would raise numpy's
+        # "invalid value" RuntimeWarning on every bad input; inf * inf and NaN do not.)
+        if not isfinite(q.dot(q) + qd_prev.dot(qd_prev)):
             return self._invalid_input(qd_prev)
         model, H, g, dt_s = self.model, self.H, self.g, self.dt_s
         model._update_unchecked(q)

@@ -1,15 +1,20 @@
 """The per-cycle CSV log: ur_rtde column names where a quantity has one, written as it runs.
 
-Rows are formatted with one ``%`` operation into complete lines and written to an unbuffered
-file in chunks of ``flush_every`` rows with a single ``write`` each, so the file only ever
-holds complete rows: after Ctrl-C, an exception or a lost connection (:meth:`CycleLog.close`
-runs from the runner's ``finally``) it is complete up to the last cycle; after a hard kill at
-most the last ``flush_every - 1`` rows are missing, never half a row.
+Rows are formatted with one ``%`` operation into complete lines and handed, in chunks of
+``flush_every`` rows, to a writer thread that writes each chunk to an unbuffered file. The
+control loop never waits for the disk (a write that blocks under writeback pressure would
+stall the cycle and trip the arm's watchdog), and the file only ever holds complete rows:
+after Ctrl-C, an exception or a lost connection (:meth:`CycleLog.close` runs from the runner's
+``finally`` and waits for the writer) it is complete up to the last cycle; after a hard kill
+only the rows not yet written are missing, never half a row. A write error (disk full) is
+raised by the next :meth:`CycleLog.flush` or :meth:`CycleLog.close`.
 """
 
 from __future__ import annotations
 
 import os
+import queue
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -76,8 +81,14 @@ class CycleLog(ClosesOnExit):
         self._row = np.zeros(len(LOG_COLUMNS))
         self._pending: list[str] = []
         self.rows_written = 0
+        """Rows handed to the writer (on disk once :meth:`close` has returned)."""
         self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         self._write_all((",".join(self.columns) + "\n").encode())
+        self._chunks: queue.SimpleQueue[bytes | None] = queue.SimpleQueue()
+        self._write_error: OSError | None = None
+        self._writer = threading.Thread(target=self._write_chunks, name=f"log {self.path.name}",
+                                        daemon=True)
+        self._writer.start()
 
     def write(
         self,
@@ -114,11 +125,33 @@ class CycleLog(ClosesOnExit):
             self.flush()
 
     def flush(self) -> None:
-        """Write the collected rows to the file (one ``write`` call: only whole rows land)."""
+        """Hand the collected rows to the writer as one chunk (one ``write``: whole rows only)."""
+        self._raise_write_error()
         if self._pending and self._fd is not None:
-            self._write_all("".join(self._pending).encode())
+            self._chunks.put("".join(self._pending).encode())
             self.rows_written += len(self._pending)
             self._pending.clear()
+
+    def _write_chunks(self) -> None:
+        """Writer thread: write chunks in order until the ``None`` that :meth:`close` sends."""
+        done = False
+        while not done:
+            # Everything queued goes out in one write: the loop may hold the GIL for a while
+            # between the writer's turns, so the writer must keep up in bytes, not in chunks.
+            chunks = [self._chunks.get()]
+            while not self._chunks.empty():
+                chunks.append(self._chunks.get())
+            done = chunks[-1] is None
+            data = b"".join(c for c in chunks if c is not None)
+            if data and self._write_error is None:
+                try:
+                    self._write_all(data)
+                except OSError as error:
+                    self._write_error = error
+
+    def _raise_write_error(self) -> None:
+        if self._write_error is not None:
+            raise OSError(f"writing the cycle log {self.path} failed: {self._write_error}")
 
     def _write_all(self, data: bytes) -> None:
         assert self._fd is not None
@@ -127,10 +160,14 @@ class CycleLog(ClosesOnExit):
             view = view[os.write(self._fd, view):]
 
     def close(self) -> None:
-        """Flush and close; safe to call twice."""
-        if self._fd is not None:
-            try:
-                self.flush()
-            finally:
-                os.close(self._fd)
-                self._fd = None
+        """Flush, wait until everything is on disk and close; safe to call twice."""
+        if self._fd is None:
+            return
+        try:
+            self.flush()
+        finally:
+            self._chunks.put(None)
+            self._writer.join()
+            os.close(self._fd)
+            self._fd = None
+        self._raise_write_error()

@@ -1,4 +1,4 @@
-"""The cycle log: ur_rtde column names, complete rows, flushed incrementally, fast."""
+"""The cycle log: ur_rtde column names, complete rows, written off the control thread."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -59,13 +60,22 @@ def test_rows_round_trip(tmp_path: Path, with_true: bool) -> None:
         np.testing.assert_allclose(data[5, col["true_force_5"]], 40.0)
 
 
+def _lines_soon(path: Path, expected: int, timeout_s: float = 10.0) -> int:
+    """Lines in ``path`` once it has ``expected`` of them (the writer thread is asynchronous)."""
+    deadline = time.monotonic() + timeout_s
+    while (n := len(path.read_text().splitlines())) < expected and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return n
+
+
 def test_rows_reach_the_file_every_flush_every_rows(tmp_path: Path) -> None:
     path = tmp_path / "log.csv"
     log = CycleLog(path, flush_every=10)
     for k in range(25):
         _write(log, k)
-    lines = path.read_text().splitlines()
-    assert len(lines) == 1 + 20  # header + two chunks; the last 5 are pending
+    assert _lines_soon(path, 1 + 20) == 1 + 20  # header + two chunks; the last 5 are pending
+    time.sleep(0.05)
+    assert len(path.read_text().splitlines()) == 1 + 20
     log.close()
     log.close()  # twice is fine
     assert len(path.read_text().splitlines()) == 26
@@ -100,11 +110,44 @@ def test_a_killed_writer_leaves_only_complete_rows(tmp_path: Path) -> None:
     np.loadtxt(path, delimiter=",", skiprows=1)
 
 
-def test_row_formatting_is_fast(tmp_path: Path) -> None:
-    with CycleLog(tmp_path / "fast.csv", flush_every=25) as log:
-        n = 5000
-        t0 = time.perf_counter()
-        for k in range(n):
-            _write(log, k)
-        per_row_us = (time.perf_counter() - t0) / n * 1e6
-    assert per_row_us < 200.0  # ~20 us on a quiet machine; loose for a loaded CI runner
+def _fifo_with_reader(tmp_path: Path) -> tuple[Path, int]:
+    fifo = tmp_path / "slow-disk"
+    os.mkfifo(fifo)
+    return fifo, os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)  # lets the log open it for writing
+
+
+def test_a_stalled_disk_does_not_stall_the_control_loop(tmp_path: Path) -> None:
+    """A FIFO nobody reads stands for a disk that blocks: writes must not block ``write``."""
+    fifo, reader = _fifo_with_reader(tmp_path)
+    log = CycleLog(fifo, flush_every=5)
+    n = 2000  # ~1 MB of rows: far beyond the pipe's 64 KiB, so the writer thread blocks
+    for k in range(n):
+        _write(log, k)
+    assert log.rows_written == n  # all handed over although the "disk" took almost nothing
+    received = bytearray()
+    os.set_blocking(reader, True)
+    closer = threading.Thread(target=log.close)  # close waits until the writer is done
+    closer.start()
+    while chunk := os.read(reader, 1 << 16):
+        received += chunk
+    closer.join()
+    os.close(reader)
+    rows = received.decode().splitlines()
+    assert len(rows) == 1 + n
+    assert [float(r.split(",")[0]) for r in rows[1:]] == pytest.approx(0.002 * np.arange(n))
+
+
+def test_a_write_error_is_raised_not_lost(tmp_path: Path) -> None:
+    """The reader of the FIFO goes away (a write fails, like a full disk): flush says so."""
+    fifo, reader = _fifo_with_reader(tmp_path)
+    log = CycleLog(fifo, flush_every=1)
+    os.close(reader)  # the next write gets EPIPE
+    _write(log, 0)
+    with pytest.raises(OSError, match=r"writing the cycle log .*slow-disk failed"):
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:
+            _write(log, 1)
+            time.sleep(0.01)
+    with pytest.raises(OSError, match="writing the cycle log"):
+        log.close()
+    log.close()  # closed all the same: twice is fine

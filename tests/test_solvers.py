@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from test_controller import DT_S, Q_HOME, make_controller, run_circle
@@ -145,9 +143,8 @@ def test_a_non_finite_hessian_alone_returns_the_fallback() -> None:
     model = RobotModel()
     ctrl = VelocityController(model, [PostureCost(1.0, Q_HOME + 0.1), NanHessianCost()],
                               [VelocityLimit(model), AccelerationLimit(10.0)], DT_S)
-    start = time.perf_counter()
     step = ctrl.step(Q_HOME, np.full(6, -0.1))
-    assert time.perf_counter() - start < 0.5  # bounded by max_iter, no hang in the loop
+    assert ctrl.solver.iterations == 0  # never reached ProxSuite, which spends ~1 s on a NaN H
     assert step.status == SolveStatus.FALLBACK
     np.testing.assert_allclose(step.qd_rad_s, -0.08)
     # The next valid cycle solves again (the broken QP does not poison the warm start).

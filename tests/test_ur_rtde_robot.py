@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import os
-import select
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from qpctrl.cycle_log import log_columns
-from qpctrl.exceptions import ConfigurationError, QpctrlError, RobotConnectionError
+from qpctrl.exceptions import ConfigurationError, QpctrlError, RobotConnectionError, RobotError
 from qpctrl.robots import URRobot
 from qpctrl.safety import SafetyLimits
 
@@ -99,18 +99,30 @@ LIMITS = SafetyLimits(qd_max_rad_s=1.0, a_max_rad_s2=8.0)
 
 
 class Server:
-    """``qpctrl sim-server`` in its own process (ur_rtde's constructors hold the GIL)."""
+    """``qpctrl sim-server`` in its own process (ur_rtde's constructors hold the GIL).
+
+    Its log (warnings: watchdog expiry, time slips, lost clients) goes to a file that the
+    assertions quote, so a failure says what the emulated arm saw.
+    """
 
     def __init__(self, *args: str) -> None:
-        self.proc = subprocess.Popen([*SERVER, *args], stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, text=True)
-        assert self.proc.stdout is not None
-        ready, _, _ = select.select([self.proc.stdout], [], [], 60.0)
-        banner = self.proc.stdout.readline() if ready else ""
-        if "serving on" not in banner:
-            self.stop()
-            raise RuntimeError(f"sim-server did not start: {banner!r} {self.stderr}")
+        self._log_file = tempfile.NamedTemporaryFile("w+", suffix=".log")  # noqa: SIM115
+        self.proc = subprocess.Popen([*SERVER, *args], stdout=self._log_file,
+                                     stderr=subprocess.STDOUT, text=True)
         self.stderr = ""
+        deadline = time.monotonic() + 60.0
+        while "serving on" not in self.log() and time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        if "serving on" not in self.log():
+            self.stop()
+            raise RuntimeError(f"sim-server did not start: {self.stderr}")
+
+    def log(self) -> str:
+        """What the server has logged so far."""
+        with open(self._log_file.name) as text:
+            return "sim-server log:\n" + text.read()
 
     def stop(self) -> None:
         if self.proc.poll() is None:
@@ -120,8 +132,8 @@ class Server:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
-        assert self.proc.stderr is not None
-        self.stderr = self.proc.stderr.read()
+        self.stderr = self.log()
+        self._log_file.close()
 
 
 @pytest.fixture
@@ -140,13 +152,18 @@ def _client(script: str) -> subprocess.Popen[str]:
                             stderr=subprocess.PIPE, text=True, env=env)
 
 
+WATCHDOG_HZ = 10.0
+"""The run tests' watchdog (100 ms): they test the loop, not the timing of the test machine, so
+a scheduling hiccup of a loaded CI runner must not stop them. The watchdog tests use the
+default (25 Hz, 40 ms)."""
+
 RUN_SCRIPT = """
 import json, sys
 import numpy as np
 from test_runner import JointSineController, LIMITS
 from qpctrl.robots import URRobot
 from qpctrl.runner import run_loop
-robot = URRobot("127.0.0.1")
+robot = URRobot("127.0.0.1", watchdog_hz=WATCHDOG_HZ)
 robot.move_to(np.array([0.1, -1.5, 1.5, -1.5, -1.5, 0.0]), 1.0, 2.0)
 trouble = {int(k): ValueError("boom") for k in sys.argv[3:]}
 ctrl = JointSineController(bias_samples=50, trouble=trouble)
@@ -156,10 +173,17 @@ print(json.dumps({"cycles": r.cycles, "stop_cycles": r.stop_cycles, "reason": r.
 """
 
 
-def _run_client(log: Path, duration_s: float, *trouble: int) -> dict[str, Any]:
-    proc = _client(RUN_SCRIPT.replace("sys.argv[1]", repr(str(duration_s)))
+def _run_script(log: Path, duration_s: float, *trouble: int,
+                watchdog_hz: float = WATCHDOG_HZ) -> subprocess.Popen[str]:
+    """A client running RUN_SCRIPT: a ``trouble`` cycle raises in the controller."""
+    return _client(RUN_SCRIPT.replace("WATCHDOG_HZ", repr(watchdog_hz))
+                   .replace("sys.argv[1]", repr(str(duration_s)))
                    .replace("sys.argv[2]", repr(str(log)))
                    .replace("sys.argv[3:]", repr([str(t) for t in trouble])))
+
+
+def _run_client(log: Path, duration_s: float, *trouble: int) -> dict[str, Any]:
+    proc = _run_script(log, duration_s, *trouble)
     try:
         out, err = proc.communicate(timeout=120)
     finally:
@@ -168,7 +192,12 @@ def _run_client(log: Path, duration_s: float, *trouble: int) -> dict[str, Any]:
             proc.wait()
     assert proc.returncode == 0, err
     result: dict[str, Any] = json.loads(out.strip().splitlines()[-1])
+    result["client_stderr"] = err
     return result
+
+
+def _why(result: dict[str, Any], server: Server) -> str:
+    return f"{result}\n{server.log()}"
 
 
 def _log(path: Path) -> dict[str, np.ndarray]:
@@ -196,7 +225,7 @@ def _receive_qd(seconds: float) -> np.ndarray:
 @pytest.mark.slow
 def test_run_loop_drives_the_emulated_arm_and_stops_it(server: Server, tmp_path: Path) -> None:
     result = _run_client(tmp_path / "arm.csv", 2.0)
-    assert result["reason"] is None and result["cycles"] == 1000
+    assert result["reason"] is None and result["cycles"] == 1000, _why(result, server)
     log = _log(tmp_path / "arm.csv")
     qd_cmd = np.stack([log[f"command_qd_{i}"] for i in range(6)], axis=1)
     assert np.all(np.abs(qd_cmd) <= 1.0 + 1e-6)
@@ -210,7 +239,8 @@ def test_run_loop_drives_the_emulated_arm_and_stops_it(server: Server, tmp_path:
 @pytest.mark.slow
 def test_a_fault_mid_run_stops_the_emulated_arm(server: Server, tmp_path: Path) -> None:
     result = _run_client(tmp_path / "fault.csv", 3.0, 700)
-    assert result["reason"] == "controller fault: ValueError: boom" and result["cycles"] == 700
+    assert result["reason"] == "controller fault: ValueError: boom", _why(result, server)
+    assert result["cycles"] == 700, _why(result, server)
     log = _log(tmp_path / "fault.csv")
     assert len(log["timestamp"]) == 700 + result["stop_cycles"]
     assert np.max(np.abs(_receive_qd(0.3))) < 1e-3
@@ -224,8 +254,7 @@ def test_the_watchdog_stops_the_arm_when_the_loop_hangs(server: Server, tmp_path
     frozen one is the test of the watchdog.)
     """
     log = tmp_path / "frozen.csv"
-    proc = _client(RUN_SCRIPT.replace("sys.argv[1]", "'30.0'")
-                   .replace("sys.argv[2]", repr(str(log))).replace("sys.argv[3:]", "[]"))
+    proc = _run_script(log, 30.0, watchdog_hz=25.0)  # the default, 40 ms
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:  # wait until the loop runs and the arm moves
@@ -240,6 +269,18 @@ def test_the_watchdog_stops_the_arm_when_the_loop_hangs(server: Server, tmp_path
         proc.kill()
         proc.wait()
     _log(log)  # what the client wrote is whole rows only
+
+
+@pytest.mark.slow
+def test_a_command_after_the_watchdog_tripped_says_the_script_stopped(server: Server) -> None:
+    with URRobot("127.0.0.1") as robot:
+        robot.start_cycle()
+        robot.command_velocity(np.zeros(6), 1.0)  # arms the 40 ms watchdog
+        robot.end_cycle()
+        time.sleep(0.3)  # no command, no kick: the emulated controller stops the script
+        with pytest.raises(RobotError, match=r"control script on 127\.0\.0\.1 is not running"):
+            robot.command_velocity(np.zeros(6), 1.0)
+    assert "RTDE watchdog expired" in server.log()
 
 
 @pytest.mark.slow
@@ -258,8 +299,7 @@ def test_a_lost_connection_ends_the_run_cleanly(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_ctrl_c_stops_the_emulated_arm_and_keeps_the_log(server: Server, tmp_path: Path) -> None:
     log = tmp_path / "ctrlc.csv"
-    proc = _client(RUN_SCRIPT.replace("sys.argv[1]", "'30.0'")
-                   .replace("sys.argv[2]", repr(str(log))).replace("sys.argv[3:]", "[]"))
+    proc = _run_script(log, 30.0)
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
@@ -274,7 +314,7 @@ def test_ctrl_c_stops_the_emulated_arm_and_keeps_the_log(server: Server, tmp_pat
             proc.wait()
     assert proc.returncode == 0, err
     result = json.loads(out.strip().splitlines()[-1])
-    assert result["reason"] == "interrupted (Ctrl-C)"
+    assert result["reason"] == "interrupted (Ctrl-C)", _why(result, server)
     rows = _log(log)
     assert len(rows["timestamp"]) == result["cycles"] + result["stop_cycles"]
     assert np.max(np.abs(_receive_qd(0.3))) < 1e-3

@@ -156,7 +156,9 @@ def run(args: argparse.Namespace) -> int:
         timer.cancel()
     if server.error is not None:
         raise SimServerError(f"the simulation failed: {server.error}")
+    silence_ms = server.controller.script.longest_watched_gap_cycles * server.controller.dt_s * 1e3
     print(f"qpctrl sim-server: stopped after {server.controller.cycle} cycles; "
           f"{server.late_ticks} ticks over 2 ms late (max {server.max_lag_s * 1e3:.1f} ms), "
-          f"{server.slips} time slips", flush=True)
+          f"{server.slips} time slips; longest client silence under the watchdog "
+          f"{silence_ms:.0f} ms", flush=True)
     return 0

@@ -193,17 +193,29 @@ class URRobot(ClosesOnExit):
             raise self._refusal(name)
 
     def _refusal(self, name: str) -> RobotError:
+        """Why the controller refused ``name``: safety stop, lost link, stopped script or busy.
+
+        ur_rtde refuses on its control connection's state; the receive connection may be a
+        package behind, so its safety flags are read over a few periods.
+        """
         try:
-            if self._receive is not None and self._receive.isEmergencyStopped():
-                return SafetyStopError(f"{name} refused: the arm is in an emergency stop")
-            if self._receive is not None and self._receive.isProtectiveStopped():
-                return SafetyStopError(f"{name} refused: the arm is in a protective stop")
+            for _ in range(3):
+                if self._receive is not None and self._receive.isEmergencyStopped():
+                    return SafetyStopError(f"{name} refused: the arm is in an emergency stop")
+                if self._receive is not None and self._receive.isProtectiveStopped():
+                    return SafetyStopError(f"{name} refused: the arm is in a protective stop")
+                time.sleep(self.dt_s)
             if not self._control.isConnected():
                 return RobotConnectionError(f"{name} failed: lost the connection to {self.host}")
+            if not self._control.isProgramRunning():
+                return RobotError(
+                    f"{name} refused: the control script on {self.host} is not running (the RTDE "
+                    f"watchdog, a script error or another program stopped it; the controller's "
+                    f"log says which)")
         except RuntimeError as exc:
             return RobotConnectionError(f"{name} failed and {self.host} does not answer: {exc}")
-        return RobotError(f"{name} refused by the controller at {self.host} (is the control "
-                          f"script running and the arm in remote control?)")
+        return RobotError(f"{name} refused by the controller at {self.host}: the control script "
+                          f"was not ready for a command within ur_rtde's 3 s")
 
     # --- pacing --------------------------------------------------------------------------------
     def start_cycle(self) -> None:

@@ -66,6 +66,8 @@ class ControlScript:
         self._async_writes = 0
         self._async_op_id = 0
         self._watchdog_cycles = 0
+        self.longest_watched_gap_cycles = 0
+        """Longest silence of the command register while a watchdog was set [cycles]."""
         self._script_state = int(ScriptState.READY)
         self._motion_started = False
         self.on_motion_start: list[Callable[[], None]] = []
@@ -104,8 +106,13 @@ class ControlScript:
         self._signal(ScriptState.READY)
         log.info("control script started (register offset %d)", register_offset)
 
-    def stop_program(self, reason: str) -> None:
-        """Stop the program and bring the arm to rest, as the UR does when a program ends."""
+    def stop_program(self, reason: str, level: int = logging.INFO) -> None:
+        """Stop the program and bring the arm to rest, as the UR does when a program ends.
+
+        Args:
+            reason: Why, for the log.
+            level: Log level; a stop the client did not ask for (watchdog, error) is a warning.
+        """
         if not self.playing:
             return
         self.runtime_state = RuntimeState.STOPPED
@@ -115,7 +122,7 @@ class ControlScript:
             self._async_move = False
             self._write_async_progress(_ASYNC_IDLE)
         self._arm.stop(PROGRAM_STOP_DECELERATION_RAD_S2)
-        log.info("control script stopped: %s", reason)
+        log.log(level, "control script stopped: %s", reason)
 
     def client_lost(self, state: RobotState) -> None:
         """The connection writing the command registers closed: stop the arm, keep the program.
@@ -165,13 +172,15 @@ class ControlScript:
             return False
         name = self._names_int[self._offset]
         last = self._inputs.updated_cycle.get(name, cycle)
+        self.longest_watched_gap_cycles = max(self.longest_watched_gap_cycles, cycle - last)
         if cycle - last <= self._watchdog_cycles:
             return False
         value = self._inputs.get_int(name)
         self.stop_program(
             f"RTDE watchdog expired: {name} not updated for {(cycle - last) * self._arm.dt_s:.3f}"
             f" s (limit {self._watchdog_cycles * self._arm.dt_s:.3f} s; last written: "
-            f"{command_name(value)} ({value}); script state {self._script_state})"
+            f"{command_name(value)} ({value}); script state {self._script_state})",
+            logging.WARNING,
         )
         return True
 
@@ -220,11 +229,12 @@ class ControlScript:
                     "command %d (%s) is not emulated: stopping the control script so the call "
                     "fails", command, command_name(command),
                 )
-                self.stop_program(f"unsupported command {command} ({command_name(command)})")
+                self.stop_program(f"unsupported command {command} ({command_name(command)})",
+                                  logging.WARNING)
                 return False
         except (QpctrlError, ValueError) as error:
             log.error("%s failed: %s", command_name(command), error)
-            self.stop_program(f"{command_name(command)} raised an error")
+            self.stop_program(f"{command_name(command)} raised an error", logging.WARNING)
             return False
         return True
 
