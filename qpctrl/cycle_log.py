@@ -7,7 +7,8 @@ stall the cycle and trip the arm's watchdog), and the file only ever holds compl
 after Ctrl-C, an exception or a lost connection (:meth:`CycleLog.close` runs from the runner's
 ``finally`` and waits for the writer) it is complete up to the last cycle; after a hard kill
 only the rows not yet written are missing, never half a row. A write error (disk full) is
-raised by the next :meth:`CycleLog.flush` or :meth:`CycleLog.close`.
+raised once, as :class:`~qpctrl.exceptions.LogWriteError`, by the next :meth:`CycleLog.flush`
+(or :meth:`CycleLog.close`); later rows are dropped, so the runner can still stop the arm.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .closing import ClosesOnExit
+from .exceptions import LogWriteError
 
 
 def _vector(name: str) -> list[str]:
@@ -86,6 +88,7 @@ class CycleLog(ClosesOnExit):
         self._write_all((",".join(self.columns) + "\n").encode())
         self._chunks: queue.SimpleQueue[bytes | None] = queue.SimpleQueue()
         self._write_error: OSError | None = None
+        self._error_raised = False
         self._writer = threading.Thread(target=self._write_chunks, name=f"log {self.path.name}",
                                         daemon=True)
         self._writer.start()
@@ -126,8 +129,10 @@ class CycleLog(ClosesOnExit):
 
     def flush(self) -> None:
         """Hand the collected rows to the writer as one chunk (one ``write``: whole rows only)."""
-        self._raise_write_error()
-        if self._pending and self._fd is not None:
+        if self._write_error is not None:
+            self._pending.clear()  # the file cannot take them
+            self._raise_write_error()
+        elif self._pending and self._fd is not None:
             self._chunks.put("".join(self._pending).encode())
             self.rows_written += len(self._pending)
             self._pending.clear()
@@ -150,8 +155,9 @@ class CycleLog(ClosesOnExit):
                     self._write_error = error
 
     def _raise_write_error(self) -> None:
-        if self._write_error is not None:
-            raise OSError(f"writing the cycle log {self.path} failed: {self._write_error}")
+        if self._write_error is not None and not self._error_raised:
+            self._error_raised = True
+            raise LogWriteError(f"writing the cycle log {self.path} failed: {self._write_error}")
 
     def _write_all(self, data: bytes) -> None:
         assert self._fd is not None

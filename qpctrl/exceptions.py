@@ -31,6 +31,10 @@ class SafetyStopError(RobotError):
     """The robot is in a protective or emergency stop."""
 
 
+class LogWriteError(QpctrlError):
+    """The cycle log could not be written (disk full, file system gone)."""
+
+
 class LogFormatError(QpctrlError):
     """A recorded log cannot be read: missing columns, bad numbers or no data."""
 

@@ -21,7 +21,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .cycle_log import CycleLog
-from .exceptions import ConfigurationError, RobotError
+from .exceptions import ConfigurationError, LogWriteError, RobotError
 from .robots.robot import Robot, RobotState
 from .safety import CommandGuard, SafetyLimits
 
@@ -197,6 +197,8 @@ def run_loop(
                 result.stop_reason = str(stop)
             except RobotError as exc:
                 result.stop_reason = f"robot error: {exc}"
+            except LogWriteError as exc:  # no record of the motion: stop it
+                result.stop_reason = f"log error: {exc}"
             except KeyboardInterrupt:
                 result.stop_reason = "interrupted (Ctrl-C)"
                 result.interrupted = True

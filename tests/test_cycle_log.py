@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from qpctrl.cycle_log import LOG_COLUMNS, CycleLog, log_columns
+from qpctrl.exceptions import LogWriteError
 
 
 def _write(log: CycleLog, k: int, true: bool = True) -> None:
@@ -143,11 +144,12 @@ def test_a_write_error_is_raised_not_lost(tmp_path: Path) -> None:
     log = CycleLog(fifo, flush_every=1)
     os.close(reader)  # the next write gets EPIPE
     _write(log, 0)
-    with pytest.raises(OSError, match=r"writing the cycle log .*slow-disk failed"):
+    with pytest.raises(LogWriteError, match=r"writing the cycle log .*slow-disk failed"):
         deadline = time.monotonic() + 10.0
         while time.monotonic() < deadline:
             _write(log, 1)
             time.sleep(0.01)
-    with pytest.raises(OSError, match="writing the cycle log"):
-        log.close()
-    log.close()  # closed all the same: twice is fine
+    for k in range(10):  # raised once: later rows are dropped, so a stop can still "log"
+        _write(log, k)
+    log.close()
+    log.close()  # twice is fine

@@ -98,6 +98,26 @@ def test_stop_frees_the_ports() -> None:
         probe.bind(("127.0.0.1", port))
 
 
+@pytest.mark.parametrize("port_kind", ["rtde", "dashboard", "script"])
+def test_a_client_that_reconnects_on_shutdown_is_refused(port_kind: str) -> None:
+    """When a client sees its connection close, the ports no longer accept: ur_rtde's
+    background reconnect must fail at once, not half-connect to a server going away."""
+    sim = SimulatedUR5e(SimConfig(seed=0))
+    srv = SimServer(sim, rtde_port=0, dashboard_port=0, script_port=0).start()
+    ports = dict(srv.ports)
+    client = socket.create_connection(("127.0.0.1", ports[port_kind]), timeout=5.0)
+    time.sleep(0.05)  # accepted by the serving loop
+    srv.request_stop()
+    while client.recv(4096):  # the dashboard greets first
+        pass
+    # the server closed this connection...
+    for port in ports.values():  # ...after it stopped listening on every port
+        with pytest.raises(ConnectionRefusedError):
+            socket.create_connection(("127.0.0.1", port), timeout=1.0).close()
+    client.close()
+    srv.stop()
+
+
 # one server for all examples on purpose: many garbage clients in a row against one server
 @settings(max_examples=40, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -220,6 +222,31 @@ def test_ctrl_c_mid_run_stops_the_arm_and_keeps_the_log(tmp_path: Path) -> None:
     log = _read_log(tmp_path / "ctrlc.csv")
     assert len(log["timestamp"]) == 400 + result.stop_cycles
     _assert_commands_within_limits(log)
+    _assert_stopped(sim)
+
+
+def test_a_log_that_cannot_be_written_stops_the_arm(tmp_path: Path) -> None:
+    """The "disk" (a FIFO) takes ~300 rows and goes away: a clear stop, not a crash."""
+    fifo = tmp_path / "log.csv"
+    os.mkfifo(fifo)
+    reader = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)
+    holder = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)  # no EOF before the log opens
+    os.set_blocking(reader, True)
+
+    def read_some_then_vanish() -> None:
+        received = 0
+        while received < 200_000 and (chunk := os.read(reader, 1 << 16)):
+            received += len(chunk)
+        os.close(reader)
+
+    drain = threading.Thread(target=read_some_then_vanish)
+    drain.start()
+    sim = SimulatedUR5e()
+    result = run_loop(sim, JointSineController(), 10.0, fifo, LIMITS, progress=False)
+    drain.join()
+    os.close(holder)
+    assert (result.stop_reason or "").startswith("log error: writing the cycle log")
+    assert 0 < result.cycles < 5000 and result.stop_cycles > 0
     _assert_stopped(sim)
 
 

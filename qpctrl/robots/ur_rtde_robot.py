@@ -83,6 +83,7 @@ class URRobot(ClosesOnExit):
         self._receive: Any = None
         self._control: Any = None
         self._closed = False
+        self._lost = False
         self._watchdog_armed = False
         self._commanded = False
         self._t_start: Any = None
@@ -99,6 +100,7 @@ class URRobot(ClosesOnExit):
         r = self._receive
         try:
             if r is None or not r.isConnected():
+                self._lost = True
                 raise RobotConnectionError(f"lost the RTDE connection to {self.host}")
             return RobotState(
                 timestamp_s=r.getTimestamp(),
@@ -182,15 +184,23 @@ class URRobot(ClosesOnExit):
             self.end_cycle()
 
     def _call(self, name: str, *args: Any) -> None:
-        """Call an RTDEControlInterface command; a refusal raises with the robot's reason."""
-        if self._control is None:
-            raise RobotConnectionError(f"not connected to {self.host}")
+        """Call an RTDEControlInterface command; a refusal raises with the robot's reason.
+
+        Once the connection is lost nothing more is sent: ur_rtde reconnects from its receive
+        thread and from a failing command at once, and a command racing that reconnect can
+        crash the process. The arm stops on its own (watchdog, lost client).
+        """
+        if self._control is None or self._lost:
+            raise RobotConnectionError(f"not connected to {self.host}: {name} not sent")
         try:
             ok = getattr(self._control, name)(*args)
         except RuntimeError as exc:
+            self._lost = True
             raise RobotConnectionError(f"{name} to {self.host} failed: {exc}") from exc
         if ok is False:
-            raise self._refusal(name)
+            refusal = self._refusal(name)
+            self._lost = isinstance(refusal, RobotConnectionError)
+            raise refusal
 
     def _refusal(self, name: str) -> RobotError:
         """Why the controller refused ``name``: safety stop, lost link, stopped script or busy.
@@ -241,7 +251,7 @@ class URRobot(ClosesOnExit):
         # ur_rtde waits without a timeout for the script to confirm stopScript: on a dead
         # connection that would hang, so only a robot still streaming is asked (the watchdog
         # or the lost connection has stopped the arm otherwise).
-        if self._control is not None and self._streaming():
+        if self._control is not None and not self._lost and self._streaming():
             with contextlib.suppress(RobotError, RuntimeError):
                 self._ramp_to_rest()
             for name, args in (("speedStop", (self.stop_deceleration_rad_s2,)),

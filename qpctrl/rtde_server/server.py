@@ -252,10 +252,14 @@ class SimServer:
         self.controller.connection_closed(conn.connection_id)
 
     def _close_all(self) -> None:
+        # Listeners first, as when a controller goes away: a client that notices its closed
+        # connection and reconnects must be refused, not accepted into the kernel's backlog
+        # of a server that is shutting down (ur_rtde's background reconnect then replaces
+        # its state while the client's thread still uses it, and the client crashes).
+        for listener in self._listeners:
+            listener.close()
+        self._listeners.clear()
         for conn in list(self._connections):
             conn.close()
             self.controller.connection_closed(conn.connection_id)
         self._connections.clear()
-        for listener in self._listeners:
-            listener.close()
-        self._listeners.clear()
