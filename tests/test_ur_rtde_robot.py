@@ -8,7 +8,6 @@ import signal
 import socket
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -20,6 +19,7 @@ import pytest
 from qpctrl.cycle_log import log_columns
 from qpctrl.exceptions import ConfigurationError, QpctrlError, RobotConnectionError, RobotError
 from qpctrl.robots import URRobot
+from qpctrl.rtde_server import SimServerProcess
 from qpctrl.safety import SafetyLimits
 
 RTDE_PORT = 30004
@@ -94,55 +94,15 @@ def test_commands_are_checked_before_sending() -> None:
 
 # --- end to end against ``qpctrl sim-server`` (the RTDE emulator) -------------------------------
 
-SERVER = [sys.executable, "-m", "qpctrl.cli.main", "sim-server", "--quiet"]
 LIMITS = SafetyLimits(qd_max_rad_s=1.0, a_max_rad_s2=8.0)
 
 
-class Server:
-    """``qpctrl sim-server`` in its own process (ur_rtde's constructors hold the GIL).
-
-    Its log (warnings: watchdog expiry, time slips, lost clients) goes to a file that the
-    assertions quote, so a failure says what the emulated arm saw.
-    """
-
-    def __init__(self, *args: str) -> None:
-        self._log_file = tempfile.NamedTemporaryFile("w+", suffix=".log")  # noqa: SIM115
-        self.proc = subprocess.Popen([*SERVER, *args], stdout=self._log_file,
-                                     stderr=subprocess.STDOUT, text=True)
-        self.stderr = ""
-        deadline = time.monotonic() + 60.0
-        while "serving on" not in self.log() and time.monotonic() < deadline:
-            if self.proc.poll() is not None:
-                break
-            time.sleep(0.05)
-        if "serving on" not in self.log():
-            self.stop()
-            raise RuntimeError(f"sim-server did not start: {self.stderr}")
-
-    def log(self) -> str:
-        """What the server has logged so far."""
-        with open(self._log_file.name) as text:
-            return "sim-server log:\n" + text.read()
-
-    def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self.stderr = self.log()
-        self._log_file.close()
-
-
 @pytest.fixture
-def server() -> Iterator[Server]:
-    srv = Server()
-    try:
+def server(tmp_path: Path) -> Iterator[SimServerProcess]:
+    """``qpctrl sim-server`` in its own process (ur_rtde's constructors hold the GIL); its log
+    (watchdog trips, time slips, lost clients) is quoted by the assertions."""
+    with SimServerProcess(["--quiet"], tmp_path / "server.log") as srv:
         yield srv
-    finally:
-        srv.stop()
 
 
 def _client(script: str) -> subprocess.Popen[str]:
@@ -162,6 +122,7 @@ import json, sys
 import numpy as np
 from test_runner import JointSineController, LIMITS
 from qpctrl.robots import URRobot
+from qpctrl.rtde_server import SimServerProcess
 from qpctrl.runner import run_loop
 robot = URRobot("127.0.0.1", watchdog_hz=WATCHDOG_HZ)
 robot.move_to(np.array([0.1, -1.5, 1.5, -1.5, -1.5, 0.0]), 1.0, 2.0)
@@ -196,8 +157,8 @@ def _run_client(log: Path, duration_s: float, *trouble: int) -> dict[str, Any]:
     return result
 
 
-def _why(result: dict[str, Any], server: Server) -> str:
-    return f"{result}\n{server.log()}"
+def _why(result: dict[str, Any], server: SimServerProcess) -> str:
+    return f"{result}\nsim-server log:\n{server.log()}"
 
 
 def _log(path: Path) -> dict[str, np.ndarray]:
@@ -223,7 +184,9 @@ def _receive_qd(seconds: float) -> np.ndarray:
 
 
 @pytest.mark.slow
-def test_run_loop_drives_the_emulated_arm_and_stops_it(server: Server, tmp_path: Path) -> None:
+def test_run_loop_drives_the_emulated_arm_and_stops_it(
+    server: SimServerProcess, tmp_path: Path
+) -> None:
     result = _run_client(tmp_path / "arm.csv", 2.0)
     assert result["reason"] is None and result["cycles"] == 1000, _why(result, server)
     log = _log(tmp_path / "arm.csv")
@@ -237,7 +200,7 @@ def test_run_loop_drives_the_emulated_arm_and_stops_it(server: Server, tmp_path:
 
 
 @pytest.mark.slow
-def test_a_fault_mid_run_stops_the_emulated_arm(server: Server, tmp_path: Path) -> None:
+def test_a_fault_mid_run_stops_the_emulated_arm(server: SimServerProcess, tmp_path: Path) -> None:
     result = _run_client(tmp_path / "fault.csv", 3.0, 700)
     assert result["reason"] == "controller fault: ValueError: boom", _why(result, server)
     assert result["cycles"] == 700, _why(result, server)
@@ -247,7 +210,9 @@ def test_a_fault_mid_run_stops_the_emulated_arm(server: Server, tmp_path: Path) 
 
 
 @pytest.mark.slow
-def test_the_watchdog_stops_the_arm_when_the_loop_hangs(server: Server, tmp_path: Path) -> None:
+def test_the_watchdog_stops_the_arm_when_the_loop_hangs(
+    server: SimServerProcess, tmp_path: Path
+) -> None:
     """SIGSTOP freezes the client with its connections open: only the watchdog can stop the arm.
 
     (A killed client closes its sockets, and the emulator decelerates on that alone, so a
@@ -272,7 +237,9 @@ def test_the_watchdog_stops_the_arm_when_the_loop_hangs(server: Server, tmp_path
 
 
 @pytest.mark.slow
-def test_a_command_after_the_watchdog_tripped_says_the_script_stopped(server: Server) -> None:
+def test_a_command_after_the_watchdog_tripped_says_the_script_stopped(
+    server: SimServerProcess,
+) -> None:
     with URRobot("127.0.0.1") as robot:
         robot.start_cycle()
         robot.command_velocity(np.zeros(6), 1.0)  # arms the 40 ms watchdog
@@ -285,11 +252,9 @@ def test_a_command_after_the_watchdog_tripped_says_the_script_stopped(server: Se
 
 @pytest.mark.slow
 def test_a_lost_connection_ends_the_run_cleanly(tmp_path: Path) -> None:
-    srv = Server("--duration", "4")  # the "robot" goes away mid-run
-    try:
+    # the "robot" goes away mid-run
+    with SimServerProcess(["--quiet", "--duration", "4"], tmp_path / "server.log"):
         result = _run_client(tmp_path / "lost.csv", 20.0)
-    finally:
-        srv.stop()
     reason = result["reason"] or ""
     assert "stale state" in reason or "robot error" in reason
     assert 0 < result["cycles"] < 10000
@@ -297,7 +262,9 @@ def test_a_lost_connection_ends_the_run_cleanly(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_the_emulated_arm_and_keeps_the_log(server: Server, tmp_path: Path) -> None:
+def test_ctrl_c_stops_the_emulated_arm_and_keeps_the_log(
+    server: SimServerProcess, tmp_path: Path
+) -> None:
     log = tmp_path / "ctrlc.csv"
     proc = _run_script(log, 30.0)
     try:
