@@ -1,14 +1,18 @@
 """The per-cycle CSV log: ur_rtde column names where a quantity has one, written as it runs.
 
-Rows are formatted with one ``%`` operation into complete lines and handed, in chunks of
-``flush_every`` rows, to a writer thread that writes each chunk to an unbuffered file. The
-control loop never waits for the disk (a write that blocks under writeback pressure would
-stall the cycle and trip the arm's watchdog), and the file only ever holds complete rows:
-after Ctrl-C, an exception or a lost connection (:meth:`CycleLog.close` runs from the runner's
-``finally`` and waits for the writer) it is complete up to the last cycle; after a hard kill
-only the rows not yet written are missing, never half a row. A write error (disk full) is
-raised once, as :class:`~qpctrl.exceptions.LogWriteError`, by the next :meth:`CycleLog.flush`
-(or :meth:`CycleLog.close`); later rows are dropped, so the runner can still stop the arm.
+Rows are formatted with one ``%`` operation into complete lines and written in chunks of
+``flush_every`` rows, one ``write`` per chunk to an unbuffered file, so the file only ever
+holds complete rows: after Ctrl-C, an exception or a lost connection (:meth:`CycleLog.close`
+runs from the runner's ``finally``) it is complete up to the last cycle; after a hard kill
+only the rows not yet written are missing, never half a row.
+
+With ``background=True`` (the runner's choice for a real-time robot) a writer thread does the
+writes, so the control loop never waits for the disk: a ``write`` held up by writeback would
+stall the cycle and trip the arm's watchdog. The simulator's loop writes itself, since the
+thread's GIL hand-offs cost it ~10 % of its speed (measured x11.2 -> x10.2 real time) and a
+late simulated cycle harms nothing. A write error (disk full) is raised once, as
+:class:`~qpctrl.exceptions.LogWriteError`, by the next :meth:`CycleLog.flush` (or
+:meth:`CycleLog.close`); later rows are dropped, so the runner can still stop the arm.
 """
 
 from __future__ import annotations
@@ -66,10 +70,12 @@ class CycleLog(ClosesOnExit):
         path: File to create (parent directories are created; an existing file is replaced).
         with_true_wrench: Write the simulator's ``true_force_0..5`` columns.
         flush_every: Rows collected before one write to the file (1 = every row).
+        background: Write from a thread instead of the caller's.
     """
 
     def __init__(
-        self, path: str | Path, with_true_wrench: bool = True, flush_every: int = 25
+        self, path: str | Path, with_true_wrench: bool = True, flush_every: int = 25,
+        background: bool = False,
     ) -> None:
         if flush_every < 1:
             raise ValueError(f"flush_every must be >= 1, got {flush_every}")
@@ -83,15 +89,17 @@ class CycleLog(ClosesOnExit):
         self._row = np.zeros(len(LOG_COLUMNS))
         self._pending: list[str] = []
         self.rows_written = 0
-        """Rows handed to the writer (on disk once :meth:`close` has returned)."""
+        """Rows flushed (with ``background``, on disk once :meth:`close` has returned)."""
         self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         self._write_all((",".join(self.columns) + "\n").encode())
         self._chunks: queue.SimpleQueue[bytes | None] = queue.SimpleQueue()
         self._write_error: OSError | None = None
         self._error_raised = False
-        self._writer = threading.Thread(target=self._write_chunks, name=f"log {self.path.name}",
-                                        daemon=True)
-        self._writer.start()
+        self._writer: threading.Thread | None = None
+        if background:
+            self._writer = threading.Thread(target=self._write_chunks,
+                                            name=f"log {self.path.name}", daemon=True)
+            self._writer.start()
 
     def write(
         self,
@@ -128,14 +136,19 @@ class CycleLog(ClosesOnExit):
             self.flush()
 
     def flush(self) -> None:
-        """Hand the collected rows to the writer as one chunk (one ``write``: whole rows only)."""
+        """Write the collected rows as one chunk (one ``write``: whole rows only)."""
         if self._write_error is not None:
             self._pending.clear()  # the file cannot take them
             self._raise_write_error()
         elif self._pending and self._fd is not None:
-            self._chunks.put("".join(self._pending).encode())
+            chunk = "".join(self._pending).encode()
             self.rows_written += len(self._pending)
             self._pending.clear()
+            if self._writer is not None:
+                self._chunks.put(chunk)
+            else:
+                self._write_checked(chunk)
+                self._raise_write_error()
 
     def _write_chunks(self) -> None:
         """Writer thread: write chunks in order until the ``None`` that :meth:`close` sends."""
@@ -148,11 +161,16 @@ class CycleLog(ClosesOnExit):
                 chunks.append(self._chunks.get())
             done = chunks[-1] is None
             data = b"".join(c for c in chunks if c is not None)
-            if data and self._write_error is None:
-                try:
-                    self._write_all(data)
-                except OSError as error:
-                    self._write_error = error
+            if data:
+                self._write_checked(data)
+
+    def _write_checked(self, data: bytes) -> None:
+        """Write, or record why not (nothing more is written after an error)."""
+        if self._write_error is None:
+            try:
+                self._write_all(data)
+            except OSError as error:
+                self._write_error = error
 
     def _raise_write_error(self) -> None:
         if self._write_error is not None and not self._error_raised:
@@ -172,8 +190,9 @@ class CycleLog(ClosesOnExit):
         try:
             self.flush()
         finally:
-            self._chunks.put(None)
-            self._writer.join()
+            if self._writer is not None:
+                self._chunks.put(None)
+                self._writer.join()
             os.close(self._fd)
             self._fd = None
         self._raise_write_error()

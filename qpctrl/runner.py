@@ -138,7 +138,8 @@ def run_loop(
     result = RunResult(log_path=Path(log_path))
     n_cycles = round(duration_s / dt_s)
     period_us = dt_s * 1e6
-    log = CycleLog(log_path, with_true_wrench=not real_time, flush_every=flush_every)
+    log = CycleLog(log_path, with_true_wrench=not real_time, flush_every=flush_every,
+                   background=real_time)
     bar = tqdm(total=n_cycles, unit="cycle", mininterval=0.5, leave=False,
                disable=not progress or real_time or not sys.stderr.isatty())
     last = _CycleRecord()

@@ -69,9 +69,10 @@ def _lines_soon(path: Path, expected: int, timeout_s: float = 10.0) -> int:
     return n
 
 
-def test_rows_reach_the_file_every_flush_every_rows(tmp_path: Path) -> None:
+@pytest.mark.parametrize("background", [False, True])
+def test_rows_reach_the_file_every_flush_every_rows(tmp_path: Path, background: bool) -> None:
     path = tmp_path / "log.csv"
-    log = CycleLog(path, flush_every=10)
+    log = CycleLog(path, flush_every=10, background=background)
     for k in range(25):
         _write(log, k)
     assert _lines_soon(path, 1 + 20) == 1 + 20  # header + two chunks; the last 5 are pending
@@ -82,13 +83,14 @@ def test_rows_reach_the_file_every_flush_every_rows(tmp_path: Path) -> None:
     assert len(path.read_text().splitlines()) == 26
 
 
-def test_a_killed_writer_leaves_only_complete_rows(tmp_path: Path) -> None:
+@pytest.mark.parametrize("background", [False, True])
+def test_a_killed_writer_leaves_only_complete_rows(tmp_path: Path, background: bool) -> None:
     """SIGKILL mid-run: every row on disk is complete (rows land in whole chunks)."""
     path = tmp_path / "killed.csv"
     script = (
         "import numpy as np, sys\n"
         "from qpctrl.cycle_log import CycleLog\n"
-        f"log = CycleLog({str(path)!r}, flush_every=3)\n"
+        f"log = CycleLog({str(path)!r}, flush_every=3, background={background})\n"
         "v = np.full(6, 1.0 / 3.0)\n"
         "k = 0\n"
         "while True:\n"
@@ -120,7 +122,7 @@ def _fifo_with_reader(tmp_path: Path) -> tuple[Path, int]:
 def test_a_stalled_disk_does_not_stall_the_control_loop(tmp_path: Path) -> None:
     """A FIFO nobody reads stands for a disk that blocks: writes must not block ``write``."""
     fifo, reader = _fifo_with_reader(tmp_path)
-    log = CycleLog(fifo, flush_every=5)
+    log = CycleLog(fifo, flush_every=5, background=True)
     n = 2000  # ~1 MB of rows: far beyond the pipe's 64 KiB, so the writer thread blocks
     for k in range(n):
         _write(log, k)
@@ -138,12 +140,12 @@ def test_a_stalled_disk_does_not_stall_the_control_loop(tmp_path: Path) -> None:
     assert [float(r.split(",")[0]) for r in rows[1:]] == pytest.approx(0.002 * np.arange(n))
 
 
-def test_a_write_error_is_raised_not_lost(tmp_path: Path) -> None:
+@pytest.mark.parametrize("background", [False, True])
+def test_a_write_error_is_raised_not_lost(tmp_path: Path, background: bool) -> None:
     """The reader of the FIFO goes away (a write fails, like a full disk): flush says so."""
     fifo, reader = _fifo_with_reader(tmp_path)
-    log = CycleLog(fifo, flush_every=1)
+    log = CycleLog(fifo, flush_every=1, background=background)
     os.close(reader)  # the next write gets EPIPE
-    _write(log, 0)
     with pytest.raises(LogWriteError, match=r"writing the cycle log .*slow-disk failed"):
         deadline = time.monotonic() + 10.0
         while time.monotonic() < deadline:
