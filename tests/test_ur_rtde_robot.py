@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -248,6 +249,9 @@ def test_a_command_after_the_watchdog_tripped_says_the_script_stopped(
         with pytest.raises(RobotError, match=r"control script on 127\.0\.0\.1 is not running"):
             robot.command_velocity(np.zeros(6), 1.0)
     assert "RTDE watchdog expired" in server.log()
+    server.stop()
+    silence = re.search(r"longest client silence under the watchdog (\d+) ms", server.final_line)
+    assert silence is not None and int(silence.group(1)) > 40, server.final_line
 
 
 @pytest.mark.slow

@@ -76,7 +76,7 @@ class SimServerProcess:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
-        if proc.stdout is not None:
+        if proc.stdout is not None and not proc.stdout.closed:  # stop() may run twice
             self.final_line = proc.stdout.read().strip()
             proc.stdout.close()
         if self._log is not None:
