@@ -55,7 +55,9 @@ def _run(task: str, tmp: Path, *extra: str) -> dict[str, Any]:
 
 def _over_rtde(task: str, tmp: Path) -> dict[str, Any]:
     with SimServerProcess([str(TASKS / task), "--rt-priority", "10"], tmp / "server.log") as srv:
-        result = _run(task, tmp, "--robot", "127.0.0.1")
+        # A 100 ms watchdog: a scheduling hiccup of a loaded test machine must not stop the
+        # comparison (the watchdog itself is tested in test_ur_rtde_robot.py).
+        result = _run(task, tmp, "--robot", "127.0.0.1", "--watchdog-ms", "100")
         result["_server_log"] = srv.log()
     return result
 
@@ -92,6 +94,7 @@ def test_circle_over_rtde_tracks_like_the_in_process_simulator(
     assert rtde["tracking_mm"]["max"] == pytest.approx(sim["tracking_mm"]["max"],
                                                        abs=MAX_TOLERANCE_MM)
     assert rtde["aspect_ratio"] == pytest.approx(sim["aspect_ratio"], abs=0.01)
+    assert "watchdog set: stop if not refreshed within 0.100 s" in rtde["_server_log"]
 
 
 @pytest.mark.slow

@@ -121,6 +121,17 @@ def test_run_exits_2_with_one_line_and_no_traceback(tmp_path: Path) -> None:
                         f">= 0.5 and <= 600 [s], got 0.1")
 
 
+@pytest.mark.parametrize("value", ["0.5", "5000", "nan"])
+def test_a_watchdog_out_of_range_is_one_line_before_connecting(value: str) -> None:
+    result = subprocess.run([sys.executable, "-m", "qpctrl.cli.main", "run",
+                             str(TASKS / "hold.toml"), "--robot", "127.0.0.1",
+                             "--watchdog-ms", value],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr.strip() == (f"qpctrl run: error: --watchdog-ms: expected a time in "
+                                     f"[2, 1000] ms, got {float(value):g}")
+
+
 def test_main_returns_2_for_a_bad_task_in_compare(tmp_path: Path,
                                                   capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "bad.toml"

@@ -105,8 +105,24 @@ class _StartHook:
         return self.inner.update(state)
 
 
-def make_robot(spec: TaskSpec, robot: str) -> Robot:
-    """The simulated UR5e (``"sim"``) or the real arm at a host name / address."""
+WATCHDOG_MS_DEFAULT = 40.0
+"""URRobot's default: the arm stops if no command arrives for 40 ms (25 Hz)."""
+WATCHDOG_MS_RANGE = (2.0, 1000.0)
+"""One 500 Hz period at least; a second at most (longer is no watchdog for a moving arm)."""
+
+
+def make_robot(spec: TaskSpec, robot: str, watchdog_ms: float = WATCHDOG_MS_DEFAULT) -> Robot:
+    """The simulated UR5e (``"sim"``) or the real arm at a host name / address.
+
+    Args:
+        spec: The task (the simulator's options).
+        robot: ``"sim"`` or the arm's address.
+        watchdog_ms: The arm's RTDE watchdog [ms] (not used by the simulator).
+    """
+    low, high = WATCHDOG_MS_RANGE
+    if not (math.isfinite(watchdog_ms) and low <= watchdog_ms <= high):
+        raise TaskFileError(f"--watchdog-ms: expected a time in [{low:g}, {high:g}] ms, "
+                            f"got {watchdog_ms:g}")
     if robot == "sim":
         from ..robots import SimulatedUR5e
 
@@ -116,14 +132,17 @@ def make_robot(spec: TaskSpec, robot: str) -> Robot:
     except ImportError as error:  # ur_rtde is an extra
         raise TaskFileError(f"--robot {robot}: the real arm needs ur_rtde "
                             f"(pip install 'qpctrl[ur]'): {error}") from None
-    arm: Robot = URRobot(host=robot)
+    arm: Robot = URRobot(host=robot, watchdog_hz=1000.0 / watchdog_ms)
     return arm
 
 
 def run_task(spec: TaskSpec, controller: str = "qp", robot: str = "sim",
              duration_s: float | None = None, log_path: str | Path | None = None,
-             progress: bool = True) -> TaskRun:
-    """Run a checked task on a robot with qpctrl (``"qp"``) or the seed's ``"baseline"``."""
+             progress: bool = True, watchdog_ms: float = WATCHDOG_MS_DEFAULT) -> TaskRun:
+    """Run a checked task on a robot with qpctrl (``"qp"``) or the seed's ``"baseline"``.
+
+    ``watchdog_ms`` is the arm's RTDE watchdog (see :func:`make_robot`).
+    """
     duration = float(duration_s if duration_s is not None else spec.task.duration_s)
     if not (math.isfinite(duration) and duration > 0.0):
         raise TaskFileError(f"--duration: expected a number of seconds > 0, got {duration}")
@@ -138,7 +157,7 @@ def run_task(spec: TaskSpec, controller: str = "qp", robot: str = "sim",
     joint = build.joint_limits(spec, model)
     safety = SafetyLimits(qd_max_rad_s=joint.qd_max_rad_s, a_max_rad_s2=joint.a_max_rad_s2,
                           model=build.task_model(spec))
-    arm = make_robot(spec, robot)
+    arm = make_robot(spec, robot, watchdog_ms)
     started = time.perf_counter()
     if spec.robot.move_home:
         try:
@@ -210,6 +229,9 @@ def add_parser(subparsers: Any) -> None:
                         help="qpctrl's QP admittance controller, or the seed's (baseline)")
     parser.add_argument("--duration", type=float, metavar="S",
                         help="run time [s] (default: the task's duration_s)")
+    parser.add_argument("--watchdog-ms", type=float, default=WATCHDOG_MS_DEFAULT, metavar="MS",
+                        help="with --robot HOST: the arm stops by itself if no command arrives "
+                             f"for MS milliseconds (default {WATCHDOG_MS_DEFAULT:g}; 2 to 1000)")
     parser.add_argument("--log", type=Path, metavar="PATH", help="cycle log CSV to write")
     parser.add_argument("--plot", type=Path, metavar="PATH", help="write a PNG of the run")
     parser.add_argument("--json", action="store_true",
@@ -221,7 +243,7 @@ def handle(args: argparse.Namespace) -> int:
     """Run the task; exit code 0 when it ran its duration, 1 if stopped early, 130 on Ctrl-C."""
     spec = load_task(args.task)
     run = run_task(spec, args.controller, args.robot, args.duration, args.log,
-                   progress=not args.json)
+                   progress=not args.json, watchdog_ms=args.watchdog_ms)
     if args.plot is not None:
         from .. import plots
 
